@@ -1,0 +1,3 @@
+//! # scenarios — scenario format, lockstep runner, companion and reports
+
+#![warn(missing_docs)]

@@ -1,0 +1,5 @@
+//! `landsim`: the command-line interface.
+
+fn main() {
+    println!("landsim");
+}
