@@ -1,5 +1,40 @@
-//! `landsim`: the command-line interface.
+//! `landsim`: run landing scenarios, render depth frames, run the detector, benchmark.
 
-fn main() {
-    println!("landsim");
+mod cli;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Software-in-the-loop simulator and test harness for depth-camera quadcopter landing.
+#[derive(Parser, Debug)]
+#[command(name = "landsim", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            // clap's own help/version output is a success; every parse error is bad usage.
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    let result: anyhow::Result<cli::Verdict> = match cli.command {};
+    match result {
+        Ok(v) => v.exit_code(),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            cli::error_exit_code(&e)
+        }
+    }
 }
