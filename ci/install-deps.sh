@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs what the tests need when it is missing: the Vulkan software adapter (lavapipe) for
+# the wgpu depth renderer, Python's pymavlink for the MAVLink client tests, and the Rust
+# components used by the checks. Safe to run repeatedly.
+set -euo pipefail
+
+need_apt=()
+[ -e /usr/share/vulkan/icd.d/lvp_icd.x86_64.json ] || [ -n "$(ls /usr/share/vulkan/icd.d/lvp_icd*.json 2>/dev/null)" ] || need_apt+=(mesa-vulkan-drivers)
+ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1' || need_apt+=(libvulkan1)
+if [ ${#need_apt[@]} -gt 0 ]; then
+    echo "== installing ${need_apt[*]}"
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need_apt[@]}" >/dev/null
+fi
+
+if ! python3 -c 'import pymavlink' 2>/dev/null; then
+    echo "== installing pymavlink"
+    python3 -m pip install --quiet pymavlink
+fi
+
+for component in rustfmt clippy; do
+    if ! rustup component list --installed 2>/dev/null | grep -q "^$component"; then
+        rustup component add "$component"
+    fi
+done

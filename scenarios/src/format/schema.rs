@@ -1,0 +1,325 @@
+//! The scenario file schema (format v0): what a user writes in a `.toml` scenario.
+//!
+//! Every table denies unknown fields so a misspelt key is an error, not a silent default.
+//! Units are SI; angles are degrees only in fields whose name ends in `_deg`.
+
+use serde::{Deserialize, Serialize};
+use sim::scene::{Ground, Obstacle, Pit, Scene, SunPatch};
+use std::collections::BTreeMap;
+
+/// A whole scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Short name used in reports; defaults to the file's stem.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// One line saying what the scenario exercises.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// The scenario seed every noise stream derives from (overridden by `--seed`).
+    #[serde(default)]
+    pub seed: u64,
+    /// The vehicle: start pose, airframe overrides, ArduCopter parameters.
+    #[serde(default)]
+    pub vehicle: Vehicle,
+    /// The static world and the wind.
+    #[serde(default)]
+    pub world: World,
+    /// Flight sensors and the depth camera.
+    #[serde(default)]
+    pub sensors: Sensors,
+    /// The mission steps, executed in order.
+    #[serde(default)]
+    pub mission: Vec<MissionStep>,
+    /// The checks that decide pass or fail.
+    #[serde(default)]
+    pub expect: Expect,
+}
+
+/// `[vehicle]`: where the vehicle starts and how it is configured.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vehicle {
+    /// Start position [x, y, height of the landing gear above the terrain] in metres.
+    #[serde(default)]
+    pub start_position_m: [f64; 3],
+    /// Start heading, degrees counter-clockwise from world +x (east).
+    #[serde(default)]
+    pub start_yaw_deg: f64,
+    /// Airframe overrides (`[vehicle.airframe]`), defaults are the thesis's quad.
+    #[serde(default)]
+    pub airframe: sim::plant::AirframeParams,
+    /// Battery overrides (`[vehicle.battery]`).
+    #[serde(default)]
+    pub battery: sim::plant::BatteryParams,
+    /// An ArduPilot `.parm` file (`NAME VALUE` lines), relative to the scenario file.
+    #[serde(default)]
+    pub parm_file: Option<String>,
+    /// Individual ArduCopter parameters, applied after `parm_file`.
+    #[serde(default)]
+    pub params: BTreeMap<String, f64>,
+}
+
+/// `[world]`: the scene geometry plus the wind.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct World {
+    /// The ground plane.
+    #[serde(default)]
+    pub ground: Ground,
+    /// Static obstacles (`[[world.obstacles]]`).
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
+    /// Drop-offs cut into level ground (`[[world.pits]]`).
+    #[serde(default)]
+    pub pits: Vec<Pit>,
+    /// Sunlit patches for the depth sensor (`[[world.sun_patches]]`).
+    #[serde(default)]
+    pub sun_patches: Vec<SunPatch>,
+    /// Steady wind and gusts (`[world.wind]`).
+    #[serde(default)]
+    pub wind: sim::plant::WindParams,
+}
+
+impl World {
+    /// The static scene this world describes: the one geometry physics and rendering share.
+    pub fn scene(&self) -> Scene {
+        Scene {
+            ground: self.ground.clone(),
+            obstacles: self.obstacles.clone(),
+            pits: self.pits.clone(),
+            sun_patches: self.sun_patches.clone(),
+        }
+    }
+}
+
+/// `[sensors]`: the flight sensors and the optional depth camera.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sensors {
+    /// Zero every flight-sensor noise source (an ideal IMU, baro, fix and rangefinder).
+    #[serde(default)]
+    pub ideal: bool,
+    /// `[sensors.imu]`.
+    #[serde(default)]
+    pub imu: sim::sensors::ImuConfig,
+    /// `[sensors.baro]`.
+    #[serde(default)]
+    pub baro: sim::sensors::BaroConfig,
+    /// `[sensors.position_fix]`.
+    #[serde(default)]
+    pub position_fix: sim::sensors::PositionFixConfig,
+    /// `[sensors.rangefinder]`.
+    #[serde(default)]
+    pub rangefinder: sim::sensors::RangefinderConfig,
+}
+
+impl Sensors {
+    /// The flight-sensor configuration the plant's sensor suite takes.
+    pub fn flight_config(&self) -> sim::sensors::SensorsConfig {
+        if self.ideal {
+            sim::sensors::SensorsConfig::ideal()
+        } else {
+            sim::sensors::SensorsConfig {
+                imu: self.imu.clone(),
+                baro: self.baro.clone(),
+                position_fix: self.position_fix.clone(),
+                rangefinder: self.rangefinder.clone(),
+            }
+        }
+    }
+}
+
+/// One step of the `[[mission]]` list, tagged by `step`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "step", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MissionStep {
+    /// Arm the motors (GUIDED mode is set first unless `mode` says otherwise).
+    Arm {
+        /// Flight mode to arm in: `guided` (default), `loiter`, `stabilize`, `alt_hold`.
+        #[serde(default = "default_arm_mode")]
+        mode: FlightModeName,
+    },
+    /// Take off in GUIDED to `altitude_m` above home and wait until it is reached.
+    Takeoff {
+        /// Target altitude above home, metres.
+        altitude_m: f64,
+        /// Give up after this long, seconds.
+        #[serde(default = "default_step_timeout")]
+        timeout_s: f64,
+    },
+    /// Fly to a world position (GUIDED position target) and wait until within `tolerance_m`.
+    Goto {
+        /// Target [x, y, altitude above home] in world metres (ENU).
+        position_m: [f64; 3],
+        /// Arrival radius, metres.
+        #[serde(default = "default_goto_tolerance")]
+        tolerance_m: f64,
+        /// Give up after this long, seconds.
+        #[serde(default = "default_step_timeout")]
+        timeout_s: f64,
+    },
+    /// Hold position for `duration_s`; hover error statistics are collected over this step.
+    Hover {
+        /// How long to hover, seconds.
+        duration_s: f64,
+        /// Mode to hover in: `loiter` (default) or `guided`.
+        #[serde(default = "default_hover_mode")]
+        mode: FlightModeName,
+    },
+    /// Switch to LAND and wait until the vehicle has landed and disarmed.
+    Land {
+        /// Give up after this long, seconds.
+        #[serde(default = "default_land_timeout")]
+        timeout_s: f64,
+    },
+    /// Let time pass without commands.
+    Wait {
+        /// How long, seconds.
+        duration_s: f64,
+    },
+}
+
+/// Flight modes a scenario may name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlightModeName {
+    /// STABILIZE (custom mode 0).
+    Stabilize,
+    /// ALT_HOLD (2).
+    AltHold,
+    /// GUIDED (4).
+    Guided,
+    /// LOITER (5).
+    Loiter,
+    /// RTL (6).
+    Rtl,
+    /// LAND (9).
+    Land,
+}
+
+impl FlightModeName {
+    /// ArduCopter's custom_mode number for this mode.
+    pub fn custom_mode(self) -> u32 {
+        match self {
+            FlightModeName::Stabilize => 0,
+            FlightModeName::AltHold => 2,
+            FlightModeName::Guided => 4,
+            FlightModeName::Loiter => 5,
+            FlightModeName::Rtl => 6,
+            FlightModeName::Land => 9,
+        }
+    }
+}
+
+fn default_arm_mode() -> FlightModeName {
+    FlightModeName::Guided
+}
+fn default_hover_mode() -> FlightModeName {
+    FlightModeName::Loiter
+}
+fn default_step_timeout() -> f64 {
+    60.0
+}
+fn default_land_timeout() -> f64 {
+    120.0
+}
+fn default_goto_tolerance() -> f64 {
+    0.3
+}
+
+/// The outcome a scenario expects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Touched down without crashing and disarmed.
+    Landed,
+    /// A crash was detected.
+    Crashed,
+    /// The time limit ran out before the mission finished.
+    Timeout,
+    /// A mission step failed (refused command, step timeout).
+    Aborted,
+    /// The mission finished without landing (e.g. a hover test).
+    Completed,
+}
+
+impl Outcome {
+    /// The snake_case name used in result files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Outcome::Landed => "landed",
+            Outcome::Crashed => "crashed",
+            Outcome::Timeout => "timeout",
+            Outcome::Aborted => "aborted",
+            Outcome::Completed => "completed",
+        }
+    }
+}
+
+/// A circle on the ground the touchdown must fall in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TouchdownZone {
+    /// Centre [x, y] in world metres.
+    pub center_m: [f64; 2],
+    /// Radius in metres.
+    pub radius_m: f64,
+}
+
+/// `[expect]`: the checks. Every present field becomes one named check in `result.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Expect {
+    /// The expected outcome.
+    #[serde(default)]
+    pub outcome: Option<Outcome>,
+    /// Simulated time limit for the whole run, seconds.
+    #[serde(default = "default_time_limit")]
+    pub time_limit_s: f64,
+    /// Fail on any crash (default true).
+    #[serde(default = "default_true")]
+    pub no_crash: bool,
+    /// Maximum touchdown vertical speed, m/s.
+    #[serde(default)]
+    pub max_touchdown_vertical_speed_mps: Option<f64>,
+    /// The touchdown must fall inside this circle.
+    #[serde(default)]
+    pub touchdown_within: Option<TouchdownZone>,
+    /// The vehicle must be disarmed within this many seconds of touchdown.
+    #[serde(default)]
+    pub disarmed_within_s: Option<f64>,
+    /// Maximum RMS horizontal position error over `hover` steps, metres.
+    #[serde(default)]
+    pub hover_horizontal_rms_max_m: Option<f64>,
+    /// Maximum RMS altitude error over `hover` steps, metres.
+    #[serde(default)]
+    pub hover_altitude_rms_max_m: Option<f64>,
+    /// The touchdown must not be on an obstacle (default true).
+    #[serde(default = "default_true")]
+    pub touchdown_not_on_obstacle: bool,
+}
+
+fn default_time_limit() -> f64 {
+    300.0
+}
+fn default_true() -> bool {
+    true
+}
+
+impl Default for Expect {
+    fn default() -> Self {
+        Expect {
+            outcome: None,
+            time_limit_s: default_time_limit(),
+            no_crash: true,
+            max_touchdown_vertical_speed_mps: None,
+            touchdown_within: None,
+            disarmed_within_s: None,
+            hover_horizontal_rms_max_m: None,
+            hover_altitude_rms_max_m: None,
+            touchdown_not_on_obstacle: true,
+        }
+    }
+}
