@@ -14,7 +14,10 @@ struct Cli {
 }
 
 #[derive(Subcommand, Debug)]
-enum Command {}
+enum Command {
+    /// Fly a scenario and check its expectations.
+    Run(cli::run::RunArgs),
+}
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -29,7 +32,9 @@ fn main() -> ExitCode {
             };
         }
     };
-    let result: anyhow::Result<cli::Verdict> = match cli.command {};
+    let result: anyhow::Result<cli::Verdict> = match &cli.command {
+        Command::Run(args) => cli::run::run(args),
+    };
     match result {
         Ok(v) => v.exit_code(),
         Err(e) => {

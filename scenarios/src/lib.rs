@@ -8,3 +8,6 @@
 #![warn(missing_docs)]
 
 pub mod format;
+pub mod link;
+pub mod report;
+pub mod runner;

@@ -1,0 +1,231 @@
+//! Turning a scenario's `[expect]` table and what happened into named, numeric checks.
+
+use super::mission::HoverWindow;
+use super::trajectory::TrajectorySample;
+use crate::format::schema::{Expect, Outcome};
+use crate::report::{CheckResult, TouchdownReport};
+
+/// Everything the checks look at.
+#[derive(Debug, Clone, Copy)]
+pub struct Observed<'a> {
+    /// How the run ended.
+    pub outcome: Outcome,
+    /// Simulated seconds flown.
+    pub sim_time_s: f64,
+    /// Whether a crash was detected.
+    pub crashed: bool,
+    /// The touchdown that ended the flight.
+    pub touchdown: Option<&'a TouchdownReport>,
+    /// Seconds from touchdown to disarm, if both happened.
+    pub disarm_delay_s: Option<f64>,
+    /// The sampled trajectory.
+    pub samples: &'a [TrajectorySample],
+    /// The hover steps' windows.
+    pub hover_windows: &'a [HoverWindow],
+}
+
+fn check(name: &str, passed: bool, value: Option<f64>, limit: Option<f64>, detail: String) -> CheckResult {
+    CheckResult {
+        name: name.to_string(),
+        passed,
+        value,
+        limit,
+        detail,
+    }
+}
+
+/// RMS horizontal and vertical error of the samples inside the hover windows, if any.
+pub fn hover_rms(samples: &[TrajectorySample], windows: &[HoverWindow]) -> Option<(f64, f64)> {
+    let (mut n, mut h2, mut v2) = (0usize, 0.0, 0.0);
+    for w in windows {
+        for s in samples
+            .iter()
+            .filter(|s| s.time_s >= w.start_s && s.time_s < w.end_s)
+        {
+            let dx = s.position_m[0] - w.target_m[0];
+            let dy = s.position_m[1] - w.target_m[1];
+            let dz = s.position_m[2] - w.target_m[2];
+            h2 += dx * dx + dy * dy;
+            v2 += dz * dz;
+            n += 1;
+        }
+    }
+    (n > 0).then(|| ((h2 / n as f64).sqrt(), (v2 / n as f64).sqrt()))
+}
+
+/// Evaluates every check `expect` asks for, in a fixed order.
+pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
+    let mut out = Vec::new();
+    if let Some(want) = expect.outcome {
+        out.push(check(
+            "outcome",
+            seen.outcome == want,
+            None,
+            None,
+            format!("expected {}, got {}", want.as_str(), seen.outcome.as_str()),
+        ));
+    }
+    out.push(check(
+        "time_limit_s",
+        seen.outcome != Outcome::Timeout && seen.sim_time_s <= expect.time_limit_s,
+        Some(seen.sim_time_s),
+        Some(expect.time_limit_s),
+        format!("flew {:.1} s of at most {:.1} s", seen.sim_time_s, expect.time_limit_s),
+    ));
+    if expect.no_crash {
+        out.push(check(
+            "no_crash",
+            !seen.crashed,
+            None,
+            None,
+            if seen.crashed { "crashed" } else { "no crash" }.to_string(),
+        ));
+    }
+    let needs_touchdown = |name: &str| {
+        check(
+            name,
+            false,
+            None,
+            None,
+            "no touchdown happened".to_string(),
+        )
+    };
+    if let Some(limit) = expect.max_touchdown_vertical_speed_mps {
+        out.push(match seen.touchdown {
+            Some(t) => check(
+                "max_touchdown_vertical_speed_mps",
+                t.vertical_speed_mps <= limit,
+                Some(t.vertical_speed_mps),
+                Some(limit),
+                format!("touched down at {:.2} m/s", t.vertical_speed_mps),
+            ),
+            None => needs_touchdown("max_touchdown_vertical_speed_mps"),
+        });
+    }
+    if let Some(zone) = &expect.touchdown_within {
+        out.push(match seen.touchdown {
+            Some(t) => {
+                let d = ((t.position_m[0] - zone.center_m[0]).powi(2)
+                    + (t.position_m[1] - zone.center_m[1]).powi(2))
+                .sqrt();
+                check(
+                    "touchdown_within",
+                    d <= zone.radius_m,
+                    Some(d),
+                    Some(zone.radius_m),
+                    format!("touchdown {d:.2} m from {:?}", zone.center_m),
+                )
+            }
+            None => needs_touchdown("touchdown_within"),
+        });
+    }
+    if let Some(limit) = expect.disarmed_within_s {
+        out.push(match (seen.touchdown, seen.disarm_delay_s) {
+            (Some(_), Some(d)) => check(
+                "disarmed_within_s",
+                d <= limit,
+                Some(d),
+                Some(limit),
+                format!("disarmed {d:.2} s after touchdown"),
+            ),
+            (Some(_), None) => check(
+                "disarmed_within_s",
+                false,
+                None,
+                Some(limit),
+                "never disarmed after touchdown".to_string(),
+            ),
+            (None, _) => needs_touchdown("disarmed_within_s"),
+        });
+    }
+    let rms = hover_rms(seen.samples, seen.hover_windows);
+    for (name, limit, pick) in [
+        (
+            "hover_horizontal_rms_max_m",
+            expect.hover_horizontal_rms_max_m,
+            0usize,
+        ),
+        ("hover_altitude_rms_max_m", expect.hover_altitude_rms_max_m, 1),
+    ] {
+        if let Some(limit) = limit {
+            out.push(match rms {
+                Some(r) => {
+                    let value = if pick == 0 { r.0 } else { r.1 };
+                    check(
+                        name,
+                        value <= limit,
+                        Some(value),
+                        Some(limit),
+                        format!("RMS error {value:.3} m over the hover steps"),
+                    )
+                }
+                None => check(name, false, None, Some(limit), "no hover step flown".to_string()),
+            });
+        }
+    }
+    if expect.touchdown_not_on_obstacle {
+        if let Some(t) = seen.touchdown {
+            out.push(check(
+                "touchdown_not_on_obstacle",
+                !t.on_obstacle,
+                None,
+                None,
+                format!("touched {}", t.surface),
+            ));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(t: f64, x: f64, z: f64) -> TrajectorySample {
+        TrajectorySample {
+            time_s: t,
+            position_m: [x, 0.0, z],
+            velocity_mps: [0.0; 3],
+            attitude_deg: [0.0; 3],
+            mode: 5,
+            armed: true,
+            battery_v: 12.0,
+        }
+    }
+
+    #[test]
+    fn hover_rms_uses_only_samples_in_windows() {
+        let samples = vec![at(0.0, 9.0, 9.0), at(1.0, 0.3, 2.0), at(2.0, -0.3, 2.0), at(3.0, 9.0, 0.0)];
+        let w = [HoverWindow {
+            start_s: 1.0,
+            end_s: 3.0,
+            target_m: [0.0, 0.0, 2.0],
+        }];
+        let (h, v) = hover_rms(&samples, &w).unwrap();
+        assert!((h - 0.3).abs() < 1e-12);
+        assert!(v.abs() < 1e-12);
+    }
+
+    #[test]
+    fn missing_touchdown_fails_touchdown_checks() {
+        let expect = Expect {
+            max_touchdown_vertical_speed_mps: Some(0.6),
+            ..Expect::default()
+        };
+        let seen = Observed {
+            outcome: Outcome::Completed,
+            sim_time_s: 10.0,
+            crashed: false,
+            touchdown: None,
+            disarm_delay_s: None,
+            samples: &[],
+            hover_windows: &[],
+        };
+        let checks = evaluate(&expect, &seen);
+        let c = checks
+            .iter()
+            .find(|c| c.name == "max_touchdown_vertical_speed_mps")
+            .unwrap();
+        assert!(!c.passed);
+    }
+}

@@ -1,0 +1,88 @@
+//! `landsim run SCENARIO [--out DIR] [--seed N]`: fly one scenario and report.
+
+use super::{bad_input, Verdict};
+use anyhow::Context;
+use scenarios::format;
+use scenarios::runner::{self, RunOptions};
+use std::path::PathBuf;
+
+/// Arguments of `landsim run`.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// The scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Output folder for result.json, trajectory.csv, flight.png (default: out/NAME).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Seed for every noise stream (default: the scenario's `seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Also write the MAVLink stream as OUT/flight.tlog.
+    #[arg(long)]
+    pub tlog: bool,
+}
+
+/// Runs `landsim run`.
+pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
+    let scenario = format::load(&args.scenario).map_err(|e| bad_input(e.to_string()))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("creating output folder {}", out.display()))?;
+    let options = RunOptions {
+        seed: args.seed,
+        tlog: args.tlog.then(|| out.join("flight.tlog")),
+    };
+    let output = runner::run(&scenario, &options)
+        .with_context(|| format!("running {}", args.scenario.display()))?;
+    let files = scenarios::report::write_run(&out, &output.result, &output.samples)?;
+    print_summary(&output.result);
+    println!("wrote {}", files.result.display());
+    println!("      {}", files.trajectory.display());
+    println!("      {}", files.plot.display());
+    if let Some(t) = &options.tlog {
+        println!("      {}", t.display());
+    }
+    Ok(Verdict::from_ok(output.result.passed))
+}
+
+/// Prints the human summary of a run.
+pub fn print_summary(r: &scenarios::report::RunResult) {
+    println!(
+        "{} (seed {}): {} — {} after {:.1} s simulated in {:.2} s wall ({:.0}× real time)",
+        r.scenario,
+        r.seed,
+        if r.passed { "PASS" } else { "FAIL" },
+        r.outcome,
+        r.sim_time_s,
+        r.wall_time_s,
+        r.real_time_factor
+    );
+    if let Some(t) = &r.touchdown {
+        println!(
+            "  touchdown at t={:.2} s, ({:.2}, {:.2}) m on {}: v_z {:.2} m/s, v_h {:.2} m/s, tilt {:.1}°",
+            t.time_s,
+            t.position_m[0],
+            t.position_m[1],
+            t.surface,
+            t.vertical_speed_mps,
+            t.horizontal_speed_mps,
+            t.tilt_deg
+        );
+    }
+    for c in &r.checks {
+        let numbers = match (c.value, c.limit) {
+            (Some(v), Some(l)) => format!(" ({v:.3} vs limit {l:.3})"),
+            _ => String::new(),
+        };
+        println!(
+            "  [{}] {}{}: {}",
+            if c.passed { "ok" } else { "FAIL" },
+            c.name,
+            numbers,
+            c.detail
+        );
+    }
+}

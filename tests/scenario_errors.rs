@@ -1,0 +1,123 @@
+//! Bad scenario files are refused before anything runs: exit code 2 and a message that names
+//! the file, line and column, the field, and what was expected.
+
+use std::path::Path;
+use std::process::Command;
+
+fn landsim(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_landsim"))
+        .args(args)
+        .output()
+        .expect("the landsim binary runs")
+}
+
+/// Writes `text` as a scenario and runs `landsim run` on it; returns (exit code, stderr).
+fn run_scenario(dir: &Path, text: &str) -> (i32, String) {
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let out_dir = dir.join("out");
+    let out = landsim(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(
+        !out_dir.join("result.json").exists(),
+        "no result may be written for a refused scenario"
+    );
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const MISSION: &str = "[[mission]]\nstep = \"arm\"\n";
+
+#[test]
+fn unknown_field_names_file_line_column_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!("seed = 1\n[vehicle]\nstart_yaw_deg = 0\nmass = 2.0\n{MISSION}");
+    let (code, err) = run_scenario(dir.path(), &text);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bad.toml:4:1"), "{err}");
+    assert!(err.contains("mass"), "{err}");
+}
+
+#[test]
+fn wrong_type_is_located() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!("seed = \"one\"\n{MISSION}");
+    let (code, err) = run_scenario(dir.path(), &text);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bad.toml:1:"), "{err}");
+    assert!(err.contains("seed"), "{err}");
+}
+
+#[test]
+fn negative_mass_is_refused_with_its_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!("[vehicle.airframe]\nmass_kg = -2.4\n{MISSION}");
+    let (code, err) = run_scenario(dir.path(), &text);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("vehicle.airframe.mass_kg"), "{err}");
+    assert!(err.contains("bad.toml:2:1"), "{err}");
+}
+
+#[test]
+fn misspelt_step_lists_the_known_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = "[[mission]]\nstep = \"arm\"\n\n[[mission]]\nstep = \"tkeoff\"\naltitude_m = 2\n";
+    let (code, err) = run_scenario(dir.path(), text);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bad.toml:"), "{err}");
+    assert!(err.contains("tkeoff"), "{err}");
+    assert!(err.contains("takeoff"), "the message lists what was expected: {err}");
+}
+
+#[test]
+fn obstacle_with_negative_size_is_located() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{MISSION}\n[[world.obstacles]]\nkind = \"box\"\ncenter_m = [3, 0, 0.5]\nsize_m = [1, -1, 1]\n"
+    );
+    let (code, err) = run_scenario(dir.path(), &text);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("world.obstacles[0].size_m"), "{err}");
+    assert!(err.contains("bad.toml:6:1"), "{err}");
+}
+
+#[test]
+fn start_inside_an_obstacle_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{MISSION}\n[[world.obstacles]]\nname = \"crate\"\nkind = \"box\"\ncenter_m = [0, 0, 0.5]\nsize_m = [2, 2, 1]\n"
+    );
+    let (code, err) = run_scenario(dir.path(), &text);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("vehicle.start_position_m"), "{err}");
+    assert!(err.contains("crate"), "the obstacle is named: {err}");
+}
+
+#[test]
+fn takeoff_before_arm_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = "[[mission]]\nstep = \"takeoff\"\naltitude_m = 2\n";
+    let (code, err) = run_scenario(dir.path(), text);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("mission[0]"), "{err}");
+}
+
+#[test]
+fn missing_file_is_bad_input() {
+    let out = landsim(&["run", "/nonexistent/scenario.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("scenario.toml"), "{err}");
+}
+
+#[test]
+fn unknown_subcommand_is_usage_error() {
+    let out = landsim(&["fly-to-the-moon"]);
+    assert_eq!(out.status.code(), Some(2));
+}
