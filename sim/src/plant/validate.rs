@@ -1,0 +1,69 @@
+//! Parameter validation helpers shared by the plant and sensor configurations.
+
+/// A parameter outside its meaningful range; `field` is a dotted path such as
+/// `airframe.mass_kg`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct ParamError {
+    /// Dotted path of the offending field.
+    pub field: String,
+    /// What was expected.
+    pub message: String,
+}
+
+impl ParamError {
+    /// A new error for `field`.
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        ParamError {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+fn join(prefix: &str, name: &str) -> String {
+    if prefix.is_empty() {
+        name.to_string()
+    } else {
+        format!("{prefix}.{name}")
+    }
+}
+
+/// `value` must be finite and strictly positive.
+pub fn positive(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::new(join(prefix, name), "expected a value > 0"))
+    }
+}
+
+/// `value` must be finite and not negative.
+pub fn non_negative(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::new(join(prefix, name), "expected a value >= 0"))
+    }
+}
+
+/// `value` must be finite.
+pub fn finite(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ParamError::new(join(prefix, name), "expected a finite number"))
+    }
+}
+
+/// `value` must lie in the closed interval [lo, hi].
+pub fn in_range(prefix: &str, name: &str, value: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(ParamError::new(
+            join(prefix, name),
+            format!("expected a value in [{lo}, {hi}]"),
+        ))
+    }
+}
