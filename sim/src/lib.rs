@@ -7,5 +7,7 @@
 
 #![warn(missing_docs)]
 
+pub mod plant;
 pub mod rng;
 pub mod scene;
+pub mod sensors;
