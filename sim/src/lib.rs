@@ -7,6 +7,7 @@
 
 #![warn(missing_docs)]
 
+pub mod kinect;
 pub mod plant;
 pub mod rng;
 pub mod scene;

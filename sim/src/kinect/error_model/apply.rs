@@ -1,0 +1,236 @@
+//! The per-frame pass: ideal render → Kinect millimetres, parallel over rows.
+//!
+//! Every random draw is a counter-based hash of (seed, stream, frame index, pixel index), so
+//! the output does not depend on how rayon splits the rows.
+
+use glam::{DMat3, DVec3};
+use rayon::prelude::*;
+
+use super::blobs::BlobField;
+use super::noise::{axial_sigma_m, lateral_sigma_px, quantise_depth_m};
+use super::{ErrorModel, ProjectorSide};
+use crate::kinect::camera::{CameraPose, Intrinsics};
+use crate::kinect::render::RenderOutput;
+use crate::rng::{hash4, mix64, normal_from_hash, stream};
+use crate::scene::{Material, Scene};
+
+/// Salt of the material-dropout blob field.
+const SALT_MATERIAL: u64 = 1;
+/// Salt of the sunlight-hole blob field.
+const SALT_SUN: u64 = 2;
+
+/// The error model prepared for one scene and seed (blob fields, material table).
+#[derive(Debug, Clone)]
+pub struct ErrorApplier {
+    model: ErrorModel,
+    seed: u64,
+    materials: Vec<Material>,
+    ground_material: Material,
+    sun: Scene,
+    material_field: BlobField,
+    sun_field: BlobField,
+}
+
+/// Per-frame inputs besides the render.
+#[derive(Debug, Clone, Copy)]
+pub struct ErrorContext {
+    /// Camera intrinsics.
+    pub intrinsics: Intrinsics,
+    /// Camera pose of the frame.
+    pub pose: CameraPose,
+    /// Projector–camera baseline, metres.
+    pub baseline_m: f64,
+    /// Frame counter (for the per-pixel hash).
+    pub frame_index: u64,
+}
+
+/// Approximately standard normal from a hash: Irwin–Hall sum of four 16-bit uniforms.
+#[inline]
+fn cheap_normal(h: u64) -> f64 {
+    let s = (h & 0xffff) + ((h >> 16) & 0xffff) + ((h >> 32) & 0xffff) + (h >> 48);
+    (s as f64 / 65536.0 - 2.0) * 3f64.sqrt()
+}
+
+impl ErrorApplier {
+    /// Prepares `model` for `scene` with `seed`.
+    pub fn new(model: &ErrorModel, scene: &Scene, seed: u64) -> Self {
+        ErrorApplier {
+            model: model.clone(),
+            seed,
+            materials: scene.obstacles.iter().map(|o| o.material).collect(),
+            ground_material: scene.ground.material,
+            sun: Scene {
+                sun_patches: scene.sun_patches.clone(),
+                ..Scene::default()
+            },
+            material_field: BlobField::new(seed, SALT_MATERIAL, model.materials.blob_size_m),
+            sun_field: BlobField::new(seed, SALT_SUN, model.sunlight.blob_size_m),
+        }
+    }
+
+    /// Whether the projector view is needed.
+    pub fn needs_projector(&self) -> bool {
+        self.model.shadows.enabled
+    }
+
+    /// Projector offset along optical x, metres.
+    pub fn projector_offset_m(&self, baseline_m: f64) -> f64 {
+        match self.model.shadows.projector_side {
+            ProjectorSide::Right => baseline_m,
+            ProjectorSide::Left => -baseline_m,
+        }
+    }
+
+    fn material(&self, id: u16) -> Material {
+        match crate::scene::object_id::obstacle_index(id) {
+            Some(i) => self
+                .materials
+                .get(i)
+                .copied()
+                .unwrap_or(self.ground_material),
+            None => self.ground_material,
+        }
+    }
+
+    /// Writes the Kinect reading of `render` into `out_mm` (0 = no reading).
+    pub fn apply(&self, render: &RenderOutput, ctx: &ErrorContext, out_mm: &mut [u16]) {
+        let w = render.width as usize;
+        if w == 0 {
+            return;
+        }
+        let rot = ctx.pose.rotation();
+        out_mm.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+            for (u, px) in row.iter_mut().enumerate() {
+                *px = self.pixel(render, ctx, &rot, u, v);
+            }
+        });
+    }
+
+    #[inline]
+    fn pixel(&self, r: &RenderOutput, ctx: &ErrorContext, rot: &DMat3, u: usize, v: usize) -> u16 {
+        let m = &self.model;
+        let w = r.width as usize;
+        let h = r.height as usize;
+        let idx = v * w + u;
+        let z0 = r.z_m[idx] as f64;
+        let hash = hash4(
+            self.seed,
+            stream::KINECT_PIXELS,
+            ctx.frame_index,
+            idx as u64,
+        );
+        let (mut su, mut sv) = (u, v);
+        // Lateral jitter: only across a discontinuity does the sample change.
+        if m.lateral_jitter.enabled {
+            let theta0 = (r.cos_incidence[idx] as f64).clamp(0.0, 1.0).acos();
+            let sigma = lateral_sigma_px(&m.lateral_jitter, theta0);
+            let du = (sigma * cheap_normal(mix64(hash ^ 0x0a0a))).round() as i64;
+            let dv = (sigma * cheap_normal(mix64(hash ^ 0x0b0b))).round() as i64;
+            if du != 0 || dv != 0 {
+                let nu = (u as i64 + du).clamp(0, w as i64 - 1) as usize;
+                let nv = (v as i64 + dv).clamp(0, h as i64 - 1) as usize;
+                let j = nv * w + nu;
+                let zj = r.z_m[j] as f64;
+                let jump = r.id[j] != r.id[idx]
+                    || (zj - z0).abs() > m.lateral_jitter.discontinuity * z0.max(zj);
+                if jump {
+                    su = nu;
+                    sv = nv;
+                }
+            }
+        }
+        let sidx = sv * w + su;
+        let z = r.z_m[sidx] as f64;
+        if z <= 0.0 {
+            return 0;
+        }
+        let cos = (r.cos_incidence[sidx] as f64).clamp(0.0, 1.0);
+        let theta = cos.acos();
+        if m.grazing.enabled && theta > m.grazing.max_angle_deg.to_radians() {
+            return 0;
+        }
+        let k = &ctx.intrinsics;
+        if m.shadows.enabled && !r.projector_z_m.is_empty() {
+            let off = self.projector_offset_m(ctx.baseline_m);
+            let up = su as f64 - k.fx * off / z;
+            if up >= 0.0 && up <= (w - 1) as f64 {
+                let u0 = up.floor() as usize;
+                let u1 = (u0 + 1).min(w - 1);
+                let row = sv * w;
+                let p0 = r.projector_z_m[row + u0] as f64;
+                let p1 = r.projector_z_m[row + u1] as f64;
+                let tol = m.shadows.tolerance_m + m.shadows.tolerance_rel * z;
+                // A projector pixel with no surface (0) cannot occlude.
+                let occ = |p: f64| p > 0.0 && z > p + tol;
+                if occ(p0) && occ(p1) {
+                    return 0;
+                }
+            }
+        }
+        let mat = self.material(r.id[sidx]);
+        let need_mat = m.materials.enabled && mat != Material::Diffuse;
+        let need_sun = m.sunlight.enabled && !self.sun.sun_patches.is_empty();
+        if need_mat || need_sun {
+            let p_cam = DVec3::new(
+                z * (su as f64 - k.cx) / k.fx,
+                z * (sv as f64 - k.cy) / k.fy,
+                z,
+            );
+            let p = ctx.pose.position_m + *rot * p_cam;
+            if need_mat {
+                let mm = &m.materials;
+                let p_drop = match mat {
+                    Material::Specular => {
+                        (mm.specular_dropout_at_1m * z.powf(-mm.specular_range_exponent)).min(1.0)
+                    }
+                    Material::IrAbsorbing => mm.ir_absorbing_dropout,
+                    Material::Diffuse => 0.0,
+                };
+                if p_drop > 0.0 && self.material_field.uniform(p) < p_drop {
+                    return 0;
+                }
+            }
+            if need_sun {
+                let e = self.sun.irradiance_at(p.x, p.y);
+                if e > 0.0 {
+                    let s = &m.sunlight;
+                    let snr = (s.half_loss_irradiance_w_m2 / e) * (s.reference_range_m / z).powi(2);
+                    let p_valid = 1.0 / (1.0 + snr.powf(-s.steepness));
+                    if self.sun_field.uniform(p) >= p_valid {
+                        return 0;
+                    }
+                }
+            }
+        }
+        let mut zq = z;
+        if m.axial_noise.enabled {
+            let sigma = axial_sigma_m(&m.axial_noise, z, theta);
+            let sigma_add = if m.quantisation.enabled {
+                let step = z * z / (m.quantisation.subpixel * k.fx * ctx.baseline_m);
+                (sigma * sigma - step * step / 12.0)
+                    .max(0.25 * sigma * sigma)
+                    .sqrt()
+            } else {
+                sigma
+            };
+            zq += sigma_add * normal_from_hash(hash);
+        }
+        if m.quantisation.enabled {
+            match quantise_depth_m(zq, k.fx, ctx.baseline_m, m.quantisation.subpixel) {
+                Some(q) => zq = q,
+                None => return 0,
+            }
+        }
+        if zq <= 0.0 {
+            return 0;
+        }
+        let mm = (zq * 1000.0).round();
+        if m.range.enabled && (mm < m.range.min_m * 1000.0 || mm > m.range.max_m * 1000.0) {
+            return 0;
+        }
+        if mm >= 65535.0 || mm < 1.0 {
+            return 0;
+        }
+        mm as u16
+    }
+}

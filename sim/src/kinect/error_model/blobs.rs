@@ -1,0 +1,122 @@
+//! Spatially correlated dropout fields: smooth 3-D value noise evaluated at the surface
+//! point's world coordinates, so blobs stay fixed to the world as the camera moves.
+//!
+//! Raw value noise (trilinear, quintic fade, uniform lattice values) is not uniformly
+//! distributed, so each field carries an empirical CDF (sorted samples taken once at
+//! construction) and [`BlobField::uniform`] returns a value that *is* close to uniform on
+//! [0, 1]: thresholding it at p drops a fraction ≈ p of a large surface.
+
+use glam::DVec3;
+
+use crate::rng::{hash4, mix64, stream, unit_f64};
+
+const CDF_SAMPLES: usize = 2048;
+
+/// One correlated noise field.
+#[derive(Debug, Clone)]
+pub struct BlobField {
+    base: u64,
+    inv_scale: f64,
+    sorted: Vec<f64>,
+}
+
+#[inline]
+fn fade(t: f64) -> f64 {
+    t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+}
+
+impl BlobField {
+    /// A field for `seed`, distinguished from other fields by `salt`, with lattice spacing
+    /// `scale_m` metres.
+    pub fn new(seed: u64, salt: u64, scale_m: f64) -> Self {
+        let mut f = BlobField {
+            base: hash4(seed, stream::KINECT_BLOBS, salt, 0),
+            inv_scale: 1.0 / scale_m,
+            sorted: Vec::new(),
+        };
+        let mut s: Vec<f64> = (0..CDF_SAMPLES as u64)
+            .map(|i| {
+                let h = hash4(seed, stream::KINECT_BLOBS, salt, i + 1);
+                let p = DVec3::new(
+                    unit_f64(h) * 97.0,
+                    unit_f64(mix64(h)) * 97.0,
+                    unit_f64(mix64(h ^ 0x55)) * 97.0,
+                ) * scale_m;
+                f.raw(p)
+            })
+            .collect();
+        s.sort_by(f64::total_cmp);
+        f.sorted = s;
+        f
+    }
+
+    #[inline]
+    fn lattice(&self, x: i64, y: i64, z: i64) -> f64 {
+        let h = mix64(
+            self.base
+                ^ (x as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+                ^ (y as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f)
+                ^ (z as u64).wrapping_mul(0x1656_67b1_9e37_79f9),
+        );
+        unit_f64(h)
+    }
+
+    /// Raw value noise in [0, 1) at world point `p`.
+    #[inline]
+    pub fn raw(&self, p: DVec3) -> f64 {
+        let q = p * self.inv_scale;
+        let f = q.floor();
+        let (x, y, z) = (f.x as i64, f.y as i64, f.z as i64);
+        let (tx, ty, tz) = (fade(q.x - f.x), fade(q.y - f.y), fade(q.z - f.z));
+        let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+        let c00 = lerp(self.lattice(x, y, z), self.lattice(x + 1, y, z), tx);
+        let c10 = lerp(self.lattice(x, y + 1, z), self.lattice(x + 1, y + 1, z), tx);
+        let c01 = lerp(self.lattice(x, y, z + 1), self.lattice(x + 1, y, z + 1), tx);
+        let c11 = lerp(
+            self.lattice(x, y + 1, z + 1),
+            self.lattice(x + 1, y + 1, z + 1),
+            tx,
+        );
+        lerp(lerp(c00, c10, ty), lerp(c01, c11, ty), tz)
+    }
+
+    /// Approximately uniform value on [0, 1] at world point `p` (the raw noise through the
+    /// field's empirical CDF).
+    #[inline]
+    pub fn uniform(&self, p: DVec3) -> f64 {
+        let r = self.raw(p);
+        self.sorted.partition_point(|&s| s < r) as f64 / self.sorted.len() as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn threshold_gives_about_the_requested_fraction() {
+        let f = BlobField::new(5, 1, 0.2);
+        for p in [0.1, 0.3, 0.6] {
+            let mut hits = 0;
+            let n = 200 * 200;
+            for i in 0..200 {
+                for j in 0..200 {
+                    let q = DVec3::new(i as f64 * 0.031, j as f64 * 0.029, 0.0);
+                    if f.uniform(q) < p {
+                        hits += 1;
+                    }
+                }
+            }
+            let frac = hits as f64 / n as f64;
+            assert!((frac - p).abs() < 0.08, "p {p} frac {frac}");
+        }
+    }
+
+    #[test]
+    fn neighbouring_points_are_correlated() {
+        let f = BlobField::new(5, 1, 0.2);
+        let a = f.raw(DVec3::new(1.0, 2.0, 0.0));
+        let b = f.raw(DVec3::new(1.005, 2.0, 0.0));
+        assert!((a - b).abs() < 0.05);
+    }
+}

@@ -1,0 +1,612 @@
+//! The headless wgpu depth renderer.
+//!
+//! Once: the scene is tessellated ([`super::mesh`]) into one vertex buffer; pits go to a
+//! storage buffer for the ground's discard test. Per frame: the ground quad under the camera
+//! is rewritten (6 vertices), one depth pass renders the camera view into an `Rgba32Float`
+//! target (depth, id, |cos θ|) and, with shadows on, a second pass renders the projector view
+//! into an `R32Float` target; both are copied into reused mappable buffers and read back into
+//! the caller's reused [`RenderOutput`]. Nothing is allocated per frame except wgpu's own
+//! command bookkeeping.
+//!
+//! Adapters: any non-GL backend (Vulkan, Metal, DX12). The GL/llvmpipe backend rejects
+//! float render targets, so it is not asked; on Linux without a GPU, Mesa's lavapipe
+//! (`mesa-vulkan-drivers` + `libvulkan1`) is a Vulkan adapter and works.
+
+use glam::{DMat3, DVec3};
+
+use super::camera::{CameraPose, Intrinsics};
+use super::mesh::{GpuVertex, SceneMesh, KIND_GROUND};
+use super::raycast::{FAR_M, NEAR_M};
+use super::render::RenderOutput;
+use super::KinectError;
+use crate::scene::{object_id, Scene};
+
+/// Half-size of the per-frame ground quad, metres (covers everything nearer than [`FAR_M`]).
+const GROUND_HALF_M: f64 = 4.0 * FAR_M;
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct ViewUniform {
+    world_to_cam: [[f32; 4]; 4],
+    k: [f32; 4],
+    size: [f32; 4],
+    ground: [f32; 4],
+    counts: [u32; 4],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct PitUniform {
+    c_h: [f32; 4],
+    cs: [f32; 4],
+}
+
+struct Target {
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    bytes_per_pixel: u32,
+    padded_row: u32,
+    uniform: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
+/// The wgpu renderer.
+pub struct GpuRenderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    camera_pipeline: wgpu::RenderPipeline,
+    projector_pipeline: wgpu::RenderPipeline,
+    vertices: wgpu::Buffer,
+    vertex_count: u32,
+    camera: Target,
+    projector: Target,
+    width: u32,
+    height: u32,
+    intrinsics: Intrinsics,
+    ground_normal: DVec3,
+    slope: (f64, f64),
+    pit_count: u32,
+    name: String,
+}
+
+fn gpu_err(e: impl std::fmt::Display) -> KinectError {
+    KinectError::Gpu(e.to_string())
+}
+
+fn make_target(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    pits: &wgpu::Buffer,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+    bytes_per_pixel: u32,
+    label: &str,
+) -> Target {
+    let size = wgpu::Extent3d {
+        width,
+        height,
+        depth_or_array_layers: 1,
+    };
+    let color = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let depth = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Depth32Float,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let padded_row = (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+        * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: padded_row as u64 * height as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: std::mem::size_of::<ViewUniform>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: pits.as_entire_binding(),
+            },
+        ],
+    });
+    Target {
+        color_view: color.create_view(&wgpu::TextureViewDescriptor::default()),
+        depth_view: depth.create_view(&wgpu::TextureViewDescriptor::default()),
+        color,
+        readback,
+        bytes_per_pixel,
+        padded_row,
+        uniform,
+        bind_group,
+    }
+}
+
+impl GpuRenderer {
+    /// Finds a usable adapter and uploads `scene`. Errors with [`KinectError::NoAdapter`] when
+    /// there is none.
+    pub fn new(
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        intrinsics: Intrinsics,
+    ) -> Result<Self, KinectError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        desc.backends.remove(wgpu::Backends::GL);
+        if desc.backends.is_empty() {
+            return Err(KinectError::NoAdapter(
+                "only the GL backend is allowed, which cannot render float targets".into(),
+            ));
+        }
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            ..Default::default()
+        }))
+        .map_err(|e| KinectError::NoAdapter(e.to_string()))?;
+        for f in [
+            wgpu::TextureFormat::Rgba32Float,
+            wgpu::TextureFormat::R32Float,
+        ] {
+            let feats = adapter.get_texture_format_features(f);
+            if !feats
+                .allowed_usages
+                .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+            {
+                return Err(KinectError::NoAdapter(format!(
+                    "adapter cannot render to {f:?}"
+                )));
+            }
+        }
+        let info = adapter.get_info();
+        let limits = wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits());
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("kinect"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits,
+            ..Default::default()
+        }))
+        .map_err(|e| KinectError::NoAdapter(e.to_string()))?;
+        if width > device.limits().max_texture_dimension_2d
+            || height > device.limits().max_texture_dimension_2d
+        {
+            return Err(KinectError::NoAdapter(format!(
+                "adapter cannot render {width}×{height}"
+            )));
+        }
+
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("kinect depth"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("depth.wgsl").into()),
+        });
+        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("kinect view"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("kinect"),
+            bind_group_layouts: &[Some(&bgl)],
+            immediate_size: 0,
+        });
+        let attrs =
+            wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32, 2 => Float32x3, 3 => Uint32];
+        let vlayout = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<GpuVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &attrs,
+        };
+        let make_pipeline = |entry: &str, format: wgpu::TextureFormat| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(vlayout.clone())],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: wgpu::TextureFormat::Depth32Float,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: wgpu::StencilState::default(),
+                    bias: wgpu::DepthBiasState::default(),
+                }),
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let camera_pipeline = make_pipeline("fs_camera", wgpu::TextureFormat::Rgba32Float);
+        let projector_pipeline = make_pipeline("fs_projector", wgpu::TextureFormat::R32Float);
+
+        let mesh = SceneMesh::build(scene);
+        let mut verts = vec![
+            GpuVertex {
+                position: [0.0; 3],
+                id: 0,
+                normal: [0.0, 0.0, 1.0],
+                kind: KIND_GROUND,
+            };
+            6
+        ];
+        verts.extend_from_slice(&mesh.vertices);
+        let vertices = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("kinect vertices"),
+            size: (verts.len() * std::mem::size_of::<GpuVertex>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        queue.write_buffer(&vertices, 0, bytemuck::cast_slice(&verts));
+        let mut pit_data: Vec<PitUniform> = scene
+            .pits
+            .iter()
+            .map(|p| {
+                let (s, c) = p.yaw_deg.to_radians().sin_cos();
+                PitUniform {
+                    c_h: [
+                        p.center_m[0] as f32,
+                        p.center_m[1] as f32,
+                        (0.5 * p.size_m[0]) as f32,
+                        (0.5 * p.size_m[1]) as f32,
+                    ],
+                    cs: [c as f32, s as f32, 0.0, 0.0],
+                }
+            })
+            .collect();
+        let pit_count = pit_data.len() as u32;
+        if pit_data.is_empty() {
+            pit_data.push(PitUniform {
+                c_h: [0.0; 4],
+                cs: [0.0; 4],
+            });
+        }
+        let pits = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("kinect pits"),
+            size: (pit_data.len() * std::mem::size_of::<PitUniform>()) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        queue.write_buffer(&pits, 0, bytemuck::cast_slice(&pit_data));
+        let camera = make_target(
+            &device,
+            &bgl,
+            &pits,
+            width,
+            height,
+            wgpu::TextureFormat::Rgba32Float,
+            16,
+            "kinect camera",
+        );
+        let projector = make_target(
+            &device,
+            &bgl,
+            &pits,
+            width,
+            height,
+            wgpu::TextureFormat::R32Float,
+            4,
+            "kinect projector",
+        );
+        let g = &scene.ground;
+        Ok(GpuRenderer {
+            device,
+            queue,
+            camera_pipeline,
+            projector_pipeline,
+            vertex_count: verts.len() as u32,
+            vertices,
+            camera,
+            projector,
+            width,
+            height,
+            intrinsics,
+            ground_normal: DVec3::from_array(g.normal()),
+            slope: (g.slope_deg, g.slope_direction_deg),
+            pit_count,
+            name: format!("gpu ({}, {:?})", info.name, info.backend),
+        })
+    }
+
+    /// Adapter description, e.g. `"gpu (llvmpipe (LLVM 15.0.6, 256 bits), Vulkan)"`.
+    pub fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn view_uniform(&self, pose: &CameraPose) -> ViewUniform {
+        let r: DMat3 = pose.rotation().transpose();
+        let t = -(r * pose.position_m);
+        let mut m = [[0f32; 4]; 4];
+        // Column-major for WGSL: m[col][row].
+        for col in 0..3 {
+            for row in 0..3 {
+                m[col][row] = r.col(col)[row] as f32;
+            }
+        }
+        m[3] = [t.x as f32, t.y as f32, t.z as f32, 1.0];
+        let n_cam = r * self.ground_normal;
+        let nc = -self.ground_normal.dot(pose.position_m);
+        let k = &self.intrinsics;
+        ViewUniform {
+            world_to_cam: m,
+            k: [k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32],
+            size: [
+                self.width as f32,
+                self.height as f32,
+                NEAR_M as f32,
+                FAR_M as f32,
+            ],
+            ground: [n_cam.x as f32, n_cam.y as f32, n_cam.z as f32, nc as f32],
+            counts: [self.pit_count, 0, 0, 0],
+        }
+    }
+
+    fn ground_quad(&self, pose: &CameraPose) -> [GpuVertex; 6] {
+        let c = pose.position_m;
+        let g = crate::scene::Ground {
+            slope_deg: self.slope.0,
+            slope_direction_deg: self.slope.1,
+            ..Default::default()
+        };
+        let corner = |sx: f64, sy: f64| {
+            let x = c.x + sx * GROUND_HALF_M;
+            let y = c.y + sy * GROUND_HALF_M;
+            GpuVertex {
+                position: [x as f32, y as f32, g.height_at(x, y) as f32],
+                id: object_id::GROUND as u32,
+                normal: self.ground_normal.as_vec3().to_array(),
+                kind: KIND_GROUND,
+            }
+        };
+        let (a, b, cc, d) = (
+            corner(-1., -1.),
+            corner(1., -1.),
+            corner(1., 1.),
+            corner(-1., 1.),
+        );
+        [a, b, cc, a, cc, d]
+    }
+
+    fn pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Target,
+        pipeline: &wgpu::RenderPipeline,
+        clear: wgpu::Color,
+    ) {
+        let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("kinect depth pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &target.color_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(clear),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &target.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        rp.set_pipeline(pipeline);
+        rp.set_bind_group(0, &target.bind_group, &[]);
+        rp.set_vertex_buffer(0, self.vertices.slice(..));
+        rp.draw(0..self.vertex_count, 0..1);
+    }
+
+    fn copy_out(&self, encoder: &mut wgpu::CommandEncoder, target: &Target) {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &target.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &target.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(target.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+
+    /// Renders the camera view (and the projector view shifted by `projector_offset_m` along
+    /// optical x, when given) into `out` (already sized for this renderer).
+    pub fn render(
+        &mut self,
+        pose: &CameraPose,
+        projector_offset_m: Option<f64>,
+        out: &mut RenderOutput,
+    ) -> Result<(), KinectError> {
+        if out.width != self.width || out.height != self.height {
+            return Err(gpu_err(format!(
+                "output buffers are {}×{}, renderer is {}×{}",
+                out.width, out.height, self.width, self.height
+            )));
+        }
+        self.queue.write_buffer(
+            &self.vertices,
+            0,
+            bytemuck::cast_slice(&self.ground_quad(pose)),
+        );
+        self.queue.write_buffer(
+            &self.camera.uniform,
+            0,
+            bytemuck::bytes_of(&self.view_uniform(pose)),
+        );
+        let proj_pose = projector_offset_m.map(|o| pose.shifted_along_x(o));
+        if let Some(p) = &proj_pose {
+            self.queue.write_buffer(
+                &self.projector.uniform,
+                0,
+                bytemuck::bytes_of(&self.view_uniform(p)),
+            );
+        }
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("kinect"),
+            });
+        let none_id = object_id::NONE as f64;
+        self.pass(
+            &mut encoder,
+            &self.camera,
+            &self.camera_pipeline,
+            wgpu::Color {
+                r: 0.0,
+                g: none_id,
+                b: 0.0,
+                a: 0.0,
+            },
+        );
+        self.copy_out(&mut encoder, &self.camera);
+        if proj_pose.is_some() {
+            self.pass(
+                &mut encoder,
+                &self.projector,
+                &self.projector_pipeline,
+                wgpu::Color::TRANSPARENT,
+            );
+            self.copy_out(&mut encoder, &self.projector);
+        }
+        self.queue.submit(Some(encoder.finish()));
+
+        let cam_slice = self.camera.readback.slice(..);
+        cam_slice.map_async(wgpu::MapMode::Read, |_| {});
+        if proj_pose.is_some() {
+            self.projector
+                .readback
+                .slice(..)
+                .map_async(wgpu::MapMode::Read, |_| {});
+        }
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(gpu_err)?;
+        let w = self.width as usize;
+        {
+            let data = cam_slice.get_mapped_range().map_err(gpu_err)?;
+            let row_bytes = self.camera.padded_row as usize;
+            let bpp = self.camera.bytes_per_pixel as usize;
+            for v in 0..self.height as usize {
+                let row: &[f32] =
+                    bytemuck::cast_slice(&data[v * row_bytes..v * row_bytes + w * bpp]);
+                let base = v * w;
+                for u in 0..w {
+                    let z = row[4 * u];
+                    let i = base + u;
+                    if z > 0.0 {
+                        out.z_m[i] = z;
+                        out.id[i] = row[4 * u + 1] as u16;
+                        out.cos_incidence[i] = row[4 * u + 2];
+                    } else {
+                        out.z_m[i] = 0.0;
+                        out.id[i] = object_id::NONE;
+                        out.cos_incidence[i] = 0.0;
+                    }
+                }
+            }
+        }
+        self.camera.readback.unmap();
+        if proj_pose.is_some() {
+            {
+                let data = self
+                    .projector
+                    .readback
+                    .slice(..)
+                    .get_mapped_range()
+                    .map_err(gpu_err)?;
+                let row_bytes = self.projector.padded_row as usize;
+                for v in 0..self.height as usize {
+                    let row: &[f32] =
+                        bytemuck::cast_slice(&data[v * row_bytes..v * row_bytes + w * 4]);
+                    out.projector_z_m[v * w..(v + 1) * w].copy_from_slice(row);
+                }
+            }
+            self.projector.readback.unmap();
+        }
+        Ok(())
+    }
+}

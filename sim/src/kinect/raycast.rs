@@ -1,0 +1,568 @@
+//! Analytic ray casting against a [`Scene`]: the geometry oracle of the CPU renderer.
+//!
+//! Every primitive is intersected exactly in its own local frame (planes, slabs, quadrics,
+//! Möller–Trumbore for meshes), so a flat ground seen from a known pose has exactly the
+//! analytic depth. Rays are `origin + t·dir` with `dir` scaled so that its optical-z component
+//! is 1: the ray parameter `t` *is* the Kinect depth.
+//!
+//! Only surfaces facing the ray count for the ground (the camera is above it); obstacles are
+//! solid and seen from outside (a camera inside an obstacle sees its far wall). A pit is the
+//! inside of a box below a level ground: a ray that meets the ground inside a pit's footprint
+//! continues to the pit's floor or one of its walls. Overlapping pits are treated one at a time
+//! (the first pit in file order whose footprint contains the ground point).
+
+use glam::{DMat3, DVec3};
+
+use crate::scene::{object_id, Material, Scene, Shape};
+
+/// Nearest depth any renderer reports; closer surfaces are clipped (matches the GPU near plane).
+pub const NEAR_M: f64 = 0.05;
+/// Farthest depth any renderer reports; farther surfaces read as "no hit".
+pub const FAR_M: f64 = 100.0;
+
+/// A ray–scene intersection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// Ray parameter (the optical-axis depth when `dir` has unit optical z).
+    pub t: f64,
+    /// Unit surface normal in the world frame (either orientation).
+    pub normal: DVec3,
+    /// Object id ([`object_id`]).
+    pub id: u16,
+}
+
+#[derive(Debug, Clone)]
+enum Kind {
+    /// Convex polytope: planes `n·p ≤ d` in the local frame.
+    Convex(Vec<(DVec3, f64)>),
+    Cylinder {
+        radius: f64,
+        half_length: f64,
+    },
+    Cone {
+        radius: f64,
+        height: f64,
+    },
+    /// Triangles in world coordinates.
+    Mesh(Vec<[DVec3; 3]>),
+}
+
+#[derive(Debug, Clone)]
+struct Prim {
+    center: DVec3,
+    /// Local → world.
+    rot: DMat3,
+    /// World → local.
+    inv: DMat3,
+    bound: f64,
+    id: u16,
+    kind: Kind,
+}
+
+#[derive(Debug, Clone)]
+struct PitBox {
+    center: DVec3,
+    inv: DMat3,
+    rot: DMat3,
+    half: DVec3,
+}
+
+/// The scene prepared for ray casting (done once).
+#[derive(Debug, Clone)]
+pub struct RayScene {
+    ground_normal: DVec3,
+    pits: Vec<PitBox>,
+    prims: Vec<Prim>,
+}
+
+fn mat_from_rows(r: [[f64; 3]; 3]) -> DMat3 {
+    DMat3::from_cols(
+        DVec3::new(r[0][0], r[1][0], r[2][0]),
+        DVec3::new(r[0][1], r[1][1], r[2][1]),
+        DVec3::new(r[0][2], r[1][2], r[2][2]),
+    )
+}
+
+fn yaw_mat(yaw_deg: f64) -> DMat3 {
+    DMat3::from_rotation_z(yaw_deg.to_radians())
+}
+
+impl RayScene {
+    /// Prepares `scene` (assumed valid, see [`Scene::validate`]).
+    pub fn new(scene: &Scene) -> Self {
+        let n = scene.ground.normal();
+        let pits = scene
+            .pits
+            .iter()
+            .map(|p| {
+                let rot = yaw_mat(p.yaw_deg);
+                PitBox {
+                    center: DVec3::new(p.center_m[0], p.center_m[1], -0.5 * p.depth_m),
+                    inv: rot.transpose(),
+                    rot,
+                    half: DVec3::new(0.5 * p.size_m[0], 0.5 * p.size_m[1], 0.5 * p.depth_m),
+                }
+            })
+            .collect();
+        let prims = scene
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                let rot = mat_from_rows(o.shape.rotation());
+                let center = DVec3::from_array(o.shape.center());
+                let kind = match &o.shape {
+                    Shape::Box { size_m, .. } => {
+                        let h = DVec3::from_array(*size_m) * 0.5;
+                        Kind::Convex(vec![
+                            (DVec3::X, h.x),
+                            (-DVec3::X, h.x),
+                            (DVec3::Y, h.y),
+                            (-DVec3::Y, h.y),
+                            (DVec3::Z, h.z),
+                            (-DVec3::Z, h.z),
+                        ])
+                    }
+                    Shape::Ramp { size_m, .. } => {
+                        let h = DVec3::from_array(*size_m) * 0.5;
+                        // Top: z ≤ (h.z/h.x)·x  ⇔  (−h.z, 0, h.x)·p ≤ 0.
+                        let top = DVec3::new(-h.z, 0.0, h.x).normalize();
+                        Kind::Convex(vec![
+                            (DVec3::X, h.x),
+                            (DVec3::Y, h.y),
+                            (-DVec3::Y, h.y),
+                            (-DVec3::Z, h.z),
+                            (top, 0.0),
+                        ])
+                    }
+                    Shape::Cylinder {
+                        radius_m, length_m, ..
+                    } => Kind::Cylinder {
+                        radius: *radius_m,
+                        half_length: 0.5 * length_m,
+                    },
+                    Shape::Cone {
+                        radius_m, height_m, ..
+                    } => Kind::Cone {
+                        radius: *radius_m,
+                        height: *height_m,
+                    },
+                    Shape::Mesh {
+                        vertices_m,
+                        triangles,
+                        ..
+                    } => {
+                        let w: Vec<DVec3> = vertices_m
+                            .iter()
+                            .map(|v| center + rot * DVec3::from_array(*v))
+                            .collect();
+                        Kind::Mesh(
+                            triangles
+                                .iter()
+                                .filter_map(|t| {
+                                    Some([
+                                        *w.get(t[0] as usize)?,
+                                        *w.get(t[1] as usize)?,
+                                        *w.get(t[2] as usize)?,
+                                    ])
+                                })
+                                .collect(),
+                        )
+                    }
+                };
+                Prim {
+                    center,
+                    rot,
+                    inv: rot.transpose(),
+                    bound: o.shape.bounding_radius() * (1.0 + 1e-9) + 1e-9,
+                    id: object_id::obstacle(i),
+                    kind,
+                }
+            })
+            .collect();
+        RayScene {
+            ground_normal: DVec3::from_array(n),
+            pits,
+            prims,
+        }
+    }
+
+    /// The nearest surface along `o + t·d` with `NEAR_M ≤ t ≤ FAR_M`, if any.
+    pub fn cast(&self, o: DVec3, d: DVec3) -> Option<Hit> {
+        let mut best = self.cast_ground(o, d);
+        let mut t_max = best.map_or(FAR_M, |h| h.t);
+        for p in &self.prims {
+            if !sphere_may_hit(p.center, p.bound, o, d, t_max) {
+                continue;
+            }
+            if let Some((t, n)) = p.intersect(o, d, NEAR_M, t_max) {
+                t_max = t;
+                best = Some(Hit {
+                    t,
+                    normal: n,
+                    id: p.id,
+                });
+            }
+        }
+        best
+    }
+
+    fn cast_ground(&self, o: DVec3, d: DVec3) -> Option<Hit> {
+        let n = self.ground_normal;
+        let nd = n.dot(d);
+        let no = n.dot(o);
+        if nd < 0.0 && no > 0.0 {
+            let t = -no / nd;
+            let p = o + d * t;
+            for pit in &self.pits {
+                let l = pit.inv * (p - pit.center);
+                if l.x.abs() <= pit.half.x && l.y.abs() <= pit.half.y {
+                    return pit.exit(o, d).filter(|h| (NEAR_M..=FAR_M).contains(&h.t));
+                }
+            }
+            if (NEAR_M..=FAR_M).contains(&t) {
+                return Some(Hit {
+                    t,
+                    normal: n,
+                    id: object_id::GROUND,
+                });
+            }
+            return None;
+        }
+        // Camera below ground level: only a pit can be seen (from inside it).
+        for pit in &self.pits {
+            let l = pit.inv * (o - pit.center);
+            if l.abs().cmple(pit.half).all() {
+                return pit.exit(o, d).filter(|h| (NEAR_M..=FAR_M).contains(&h.t));
+            }
+        }
+        None
+    }
+}
+
+impl PitBox {
+    /// Where a ray inside the pit box leaves it (floor or a wall), with the inward normal.
+    fn exit(&self, o: DVec3, d: DVec3) -> Option<Hit> {
+        let lo = self.inv * (o - self.center);
+        let ld = self.inv * d;
+        let mut t_exit = f64::INFINITY;
+        let mut n_exit = DVec3::Z;
+        for axis in 0..3 {
+            let dv = ld[axis];
+            if dv.abs() < 1e-300 {
+                continue;
+            }
+            let bound = if dv > 0.0 {
+                self.half[axis]
+            } else {
+                -self.half[axis]
+            };
+            let t = (bound - lo[axis]) / dv;
+            if t < t_exit {
+                t_exit = t;
+                let mut n = DVec3::ZERO;
+                n[axis] = -dv.signum();
+                n_exit = n;
+            }
+        }
+        // Leaving through the open top means the ray never entered (it cannot happen for a
+        // ray that crossed the ground plane inside the footprint going down).
+        if !t_exit.is_finite() || n_exit.z < -0.5 {
+            return None;
+        }
+        Some(Hit {
+            t: t_exit,
+            normal: self.rot * n_exit,
+            id: object_id::DROP_OFF,
+        })
+    }
+}
+
+/// Quick reject: can the ray segment `[0, t_max]` pass within `r` of `c`?
+#[inline]
+fn sphere_may_hit(c: DVec3, r: f64, o: DVec3, d: DVec3, t_max: f64) -> bool {
+    let oc = c - o;
+    let dd = d.length_squared();
+    let t = (oc.dot(d) / dd).clamp(0.0, t_max);
+    (o + d * t - c).length_squared() <= r * r
+}
+
+impl Prim {
+    fn intersect(&self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<(f64, DVec3)> {
+        if let Kind::Mesh(tris) = &self.kind {
+            return mesh_hit(tris, o, d, t_min, t_max);
+        }
+        let lo = self.inv * (o - self.center);
+        let ld = self.inv * d;
+        let (t, n) = match &self.kind {
+            Kind::Convex(planes) => convex_hit(planes, lo, ld, t_min)?,
+            Kind::Cylinder {
+                radius,
+                half_length,
+            } => cylinder_hit(*radius, *half_length, lo, ld, t_min)?,
+            Kind::Cone { radius, height } => cone_hit(*radius, *height, lo, ld, t_min)?,
+            Kind::Mesh(_) => return None,
+        };
+        if t > t_max {
+            return None;
+        }
+        Some((t, (self.rot * n).normalize()))
+    }
+}
+
+/// Entry (or, from inside, exit) of a ray through a convex polytope.
+fn convex_hit(planes: &[(DVec3, f64)], o: DVec3, d: DVec3, t_min: f64) -> Option<(f64, DVec3)> {
+    let mut t_in = f64::NEG_INFINITY;
+    let mut n_in = DVec3::Z;
+    let mut t_out = f64::INFINITY;
+    let mut n_out = DVec3::Z;
+    for &(n, off) in planes {
+        let nd = n.dot(d);
+        let dist = off - n.dot(o);
+        if nd.abs() < 1e-300 {
+            if dist < 0.0 {
+                return None;
+            }
+            continue;
+        }
+        let t = dist / nd;
+        if nd < 0.0 {
+            if t > t_in {
+                t_in = t;
+                n_in = n;
+            }
+        } else if t < t_out {
+            t_out = t;
+            n_out = n;
+        }
+    }
+    if t_in > t_out {
+        return None;
+    }
+    if t_in >= t_min {
+        Some((t_in, n_in))
+    } else if t_out >= t_min {
+        Some((t_out, n_out))
+    } else {
+        None
+    }
+}
+
+fn smallest_root_above(
+    a: f64,
+    b: f64,
+    c: f64,
+    t_min: f64,
+    accept: impl Fn(f64) -> bool,
+) -> Option<f64> {
+    if a.abs() < 1e-14 {
+        if b.abs() < 1e-300 {
+            return None;
+        }
+        let t = -c / b;
+        return (t >= t_min && accept(t)).then_some(t);
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    let s = disc.sqrt();
+    // Numerically stable pair of roots.
+    let q = -0.5 * (b + b.signum() * s);
+    let (mut r0, mut r1) = (q / a, if q != 0.0 { c / q } else { q / a });
+    if r0 > r1 {
+        std::mem::swap(&mut r0, &mut r1);
+    }
+    [r0, r1].into_iter().find(|&t| t >= t_min && accept(t))
+}
+
+fn cylinder_hit(r: f64, h: f64, o: DVec3, d: DVec3, t_min: f64) -> Option<(f64, DVec3)> {
+    let mut best: Option<(f64, DVec3)> = None;
+    let a = d.x * d.x + d.y * d.y;
+    let b = 2.0 * (o.x * d.x + o.y * d.y);
+    let c = o.x * o.x + o.y * o.y - r * r;
+    if let Some(t) = smallest_root_above(a, b, c, t_min, |t| (o.z + t * d.z).abs() <= h) {
+        let p = o + d * t;
+        best = Some((t, DVec3::new(p.x, p.y, 0.0) / r));
+    }
+    if d.z.abs() > 1e-300 {
+        for (zc, nz) in [(h, 1.0), (-h, -1.0)] {
+            let t = (zc - o.z) / d.z;
+            if t >= t_min && best.is_none_or(|b| t < b.0) {
+                let p = o + d * t;
+                if p.x * p.x + p.y * p.y <= r * r {
+                    best = Some((t, DVec3::new(0.0, 0.0, nz)));
+                }
+            }
+        }
+    }
+    best
+}
+
+fn cone_hit(r: f64, height: f64, o: DVec3, d: DVec3, t_min: f64) -> Option<(f64, DVec3)> {
+    let k = r / height;
+    let k2 = k * k;
+    let half = 0.5 * height;
+    // w = distance below the apex along the axis.
+    let wo = half - o.z;
+    let dw = -d.z;
+    let a = d.x * d.x + d.y * d.y - k2 * dw * dw;
+    let b = 2.0 * (o.x * d.x + o.y * d.y - k2 * wo * dw);
+    let c = o.x * o.x + o.y * o.y - k2 * wo * wo;
+    let mut best: Option<(f64, DVec3)> = None;
+    if let Some(t) = smallest_root_above(a, b, c, t_min, |t| {
+        let w = wo + t * dw;
+        (0.0..=height).contains(&w)
+    }) {
+        let p = o + d * t;
+        let n = DVec3::new(p.x, p.y, k2 * (half - p.z));
+        if n.length_squared() > 0.0 {
+            best = Some((t, n.normalize()));
+        } else {
+            best = Some((t, DVec3::Z));
+        }
+    }
+    if d.z.abs() > 1e-300 {
+        let t = (-half - o.z) / d.z;
+        if t >= t_min && best.is_none_or(|b| t < b.0) {
+            let p = o + d * t;
+            if p.x * p.x + p.y * p.y <= r * r {
+                best = Some((t, -DVec3::Z));
+            }
+        }
+    }
+    best
+}
+
+fn mesh_hit(
+    tris: &[[DVec3; 3]],
+    o: DVec3,
+    d: DVec3,
+    t_min: f64,
+    t_max: f64,
+) -> Option<(f64, DVec3)> {
+    let mut best: Option<(f64, DVec3)> = None;
+    let mut limit = t_max;
+    for tri in tris {
+        let e1 = tri[1] - tri[0];
+        let e2 = tri[2] - tri[0];
+        let p = d.cross(e2);
+        let det = e1.dot(p);
+        if det.abs() < 1e-300 {
+            continue;
+        }
+        let inv = 1.0 / det;
+        let s = o - tri[0];
+        let u = s.dot(p) * inv;
+        if !(0.0..=1.0).contains(&u) {
+            continue;
+        }
+        let q = s.cross(e1);
+        let v = d.dot(q) * inv;
+        if v < 0.0 || u + v > 1.0 {
+            continue;
+        }
+        let t = e2.dot(q) * inv;
+        if t >= t_min && t <= limit {
+            limit = t;
+            best = Some((t, e1.cross(e2).normalize_or_zero()));
+        }
+    }
+    best
+}
+
+/// Material of an object id in `scene` (pits and the ground share the ground's material).
+pub fn material_of(scene: &Scene, id: u16) -> Material {
+    match object_id::obstacle_index(id) {
+        Some(i) => scene
+            .obstacles
+            .get(i)
+            .map_or(scene.ground.material, |o| o.material),
+        None => scene.ground.material,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Obstacle, Pit};
+
+    fn down() -> DVec3 {
+        DVec3::new(0.0, 0.0, -1.0)
+    }
+
+    #[test]
+    fn ground_straight_down() {
+        let s = RayScene::new(&Scene::default());
+        let h = s.cast(DVec3::new(0.3, 0.2, 2.0), down()).unwrap();
+        assert!((h.t - 2.0).abs() < 1e-12);
+        assert_eq!(h.id, object_id::GROUND);
+    }
+
+    #[test]
+    fn pit_floor_and_wall() {
+        let scene = Scene {
+            pits: vec![Pit {
+                name: None,
+                center_m: [0.0, 0.0],
+                size_m: [2.0, 2.0],
+                depth_m: 0.5,
+                yaw_deg: 0.0,
+            }],
+            ..Scene::default()
+        };
+        let s = RayScene::new(&scene);
+        let h = s.cast(DVec3::new(0.0, 0.0, 2.0), down()).unwrap();
+        assert!((h.t - 2.5).abs() < 1e-12);
+        assert_eq!(h.id, object_id::DROP_OFF);
+        // Slanted ray entering near x = 0.9 hits the x = +1 wall.
+        let o = DVec3::new(0.0, 0.0, 1.0);
+        let d = DVec3::new(1.0, 0.0, -1.0);
+        let h = s.cast(o, d).unwrap();
+        assert!((h.t - 1.0).abs() < 1e-12, "{}", h.t);
+        assert!((h.normal - DVec3::new(-1.0, 0.0, 0.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn cylinder_cone_ramp_tops() {
+        let mk = |shape| Obstacle {
+            name: None,
+            material: Material::Diffuse,
+            shape,
+        };
+        let scene = Scene {
+            obstacles: vec![
+                mk(Shape::Cylinder {
+                    center_m: [0.0, 0.0, 0.5],
+                    radius_m: 0.2,
+                    length_m: 1.0,
+                    rpy_deg: [0.0; 3],
+                }),
+                mk(Shape::Cone {
+                    center_m: [2.0, 0.0, 0.5],
+                    radius_m: 0.5,
+                    height_m: 1.0,
+                    rpy_deg: [0.0; 3],
+                }),
+                mk(Shape::Ramp {
+                    center_m: [4.0, 0.0, 0.5],
+                    size_m: [2.0, 1.0, 1.0],
+                    rpy_deg: [0.0; 3],
+                }),
+            ],
+            ..Scene::default()
+        };
+        let s = RayScene::new(&scene);
+        let h = s.cast(DVec3::new(0.1, 0.0, 3.0), down()).unwrap();
+        assert!((h.t - 2.0).abs() < 1e-12);
+        assert_eq!(h.id, 1);
+        // Cone at radius 0.25 from the axis: height 1 − 0.25/0.5 = 0.5.
+        let h = s.cast(DVec3::new(2.25, 0.0, 3.0), down()).unwrap();
+        assert!((h.t - 2.5).abs() < 1e-12, "{}", h.t);
+        assert_eq!(h.id, 2);
+        // Ramp at local x = 0.5: top at z = 0.5 + 0.25 = 0.75.
+        let h = s.cast(DVec3::new(4.5, 0.0, 3.0), down()).unwrap();
+        assert!((h.t - 2.25).abs() < 1e-12, "{}", h.t);
+        assert_eq!(h.id, 3);
+    }
+}

@@ -1,0 +1,120 @@
+//! Shared helpers of the Kinect integration tests.
+#![allow(dead_code)]
+
+use glam::{DQuat, DVec3};
+use sim::kinect::{Kinect, KinectConfig, RendererChoice};
+use sim::scene::{Material, Obstacle, Scene, Shape};
+
+/// The GPU renderer, or a test failure that says how to get an adapter.
+pub fn gpu(scene: &Scene, cfg: &KinectConfig, seed: u64) -> Kinect {
+    match Kinect::new(scene, cfg, RendererChoice::Gpu, seed) {
+        Ok(k) => k,
+        Err(e) => panic!(
+            "no usable wgpu adapter ({e}); install Vulkan lavapipe: apt-get install -y mesa-vulkan-drivers libvulkan1"
+        ),
+    }
+}
+
+/// The CPU renderer.
+pub fn cpu(scene: &Scene, cfg: &KinectConfig, seed: u64) -> Kinect {
+    Kinect::new(scene, cfg, RendererChoice::Cpu, seed).expect("cpu kinect")
+}
+
+/// Vehicle attitude from roll, pitch, yaw in degrees (ZYX).
+pub fn att(roll: f64, pitch: f64, yaw: f64) -> DQuat {
+    DQuat::from_euler(
+        glam::EulerRot::ZYX,
+        yaw.to_radians(),
+        pitch.to_radians(),
+        roll.to_radians(),
+    )
+}
+
+/// One frame right now: depth and ids.
+pub fn shot(k: &mut Kinect, pos: DVec3, q: DQuat) -> (Vec<u16>, Vec<u16>) {
+    let (f, l) = k.capture_now(pos, q, 0.0);
+    (f.depth_mm.clone(), l.to_vec())
+}
+
+/// A box obstacle.
+pub fn boxed(center: [f64; 3], size: [f64; 3], rpy: [f64; 3]) -> Obstacle {
+    Obstacle {
+        name: None,
+        material: Material::Diffuse,
+        shape: Shape::Box {
+            center_m: center,
+            size_m: size,
+            rpy_deg: rpy,
+        },
+    }
+}
+
+/// A scene with one of every primitive kind and a pit.
+pub fn cluttered() -> Scene {
+    let mut s = Scene::default();
+    s.obstacles
+        .push(boxed([0.4, 0.3, 0.3], [0.5, 0.4, 0.6], [0.0, 0.0, 20.0]));
+    s.obstacles.push(Obstacle {
+        name: None,
+        material: Material::Diffuse,
+        shape: Shape::Cylinder {
+            center_m: [-0.5, 0.4, 0.4],
+            radius_m: 0.2,
+            length_m: 0.8,
+            rpy_deg: [0.0; 3],
+        },
+    });
+    s.obstacles.push(Obstacle {
+        name: None,
+        material: Material::Diffuse,
+        shape: Shape::Cone {
+            center_m: [0.3, -0.6, 0.35],
+            radius_m: 0.3,
+            height_m: 0.7,
+            rpy_deg: [0.0; 3],
+        },
+    });
+    s.obstacles.push(Obstacle {
+        name: None,
+        material: Material::Diffuse,
+        shape: Shape::Ramp {
+            center_m: [-0.6, -0.5, 0.2],
+            size_m: [0.8, 0.5, 0.4],
+            rpy_deg: [0.0, 0.0, -30.0],
+        },
+    });
+    s.obstacles.push(Obstacle {
+        name: None,
+        material: Material::Diffuse,
+        shape: Shape::Cylinder {
+            center_m: [0.0, 0.0, 0.15],
+            radius_m: 0.1,
+            length_m: 1.2,
+            rpy_deg: [0.0, 90.0, 45.0],
+        },
+    });
+    // A tetrahedron mesh.
+    s.obstacles.push(Obstacle {
+        name: None,
+        material: Material::Diffuse,
+        shape: Shape::Mesh {
+            center_m: [0.9, -0.2, 0.0],
+            vertices_m: vec![
+                [0.0, 0.0, 0.5],
+                [0.25, 0.0, 0.0],
+                [-0.15, 0.2, 0.0],
+                [-0.15, -0.2, 0.0],
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]],
+            rpy_deg: [0.0; 3],
+        },
+    });
+    s.pits.push(sim::scene::Pit {
+        name: None,
+        center_m: [-0.9, 0.9],
+        size_m: [0.6, 0.5],
+        depth_m: 0.4,
+        yaw_deg: 10.0,
+    });
+    s
+}
