@@ -1,0 +1,195 @@
+//! Detector parameters, with the defaults chosen where the thesis leaves a choice open.
+
+use crate::curve::GroundCurve;
+use std::fmt;
+use std::str::FromStr;
+
+/// Which algorithm classifies the frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Fixed pitch: a reference curve calibrated once on a ground-only frame (thesis 3.1.1).
+    A1,
+    /// Pitch compensated: a curve fitted per frame to the depth envelope (thesis 3.1.2).
+    A2,
+    /// Pitch and roll compensated: row-histogram roll search over ±30°, then A2.
+    A3,
+    /// Landing zone (thesis ch. 4): roll search over ±90°, flip when the envelope rises, A2.
+    Lz,
+    /// Landing zone with roll and pitch from the autopilot: no search.
+    LzAttitude,
+    /// Baseline: V-disparity with a Hough line constrained to the thesis's angle range.
+    VDisparity,
+    /// Baseline: RANSAC plane on back-projected points with a depth-adaptive band.
+    Ransac,
+}
+
+impl Method {
+    /// All methods, in the order of the comparison table.
+    pub const ALL: [Method; 7] = [
+        Method::A1,
+        Method::A2,
+        Method::A3,
+        Method::Lz,
+        Method::LzAttitude,
+        Method::VDisparity,
+        Method::Ransac,
+    ];
+
+    /// The CLI name (`a1`, `a2`, `a3`, `lz`, `lz-attitude`, `vdisp`, `ransac`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::A1 => "a1",
+            Method::A2 => "a2",
+            Method::A3 => "a3",
+            Method::Lz => "lz",
+            Method::LzAttitude => "lz-attitude",
+            Method::VDisparity => "vdisp",
+            Method::Ransac => "ransac",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown method '{s}' (a1, a2, a3, lz, lz-attitude, vdisp, ransac)"))
+    }
+}
+
+/// The vehicle's attitude at capture time, ArduPilot convention: roll positive right wing
+/// down, pitch positive nose up (radians). The camera looks straight down from under the
+/// vehicle: optical z = body down, image x = body right, image y = body backward.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Attitude {
+    /// Roll, rad.
+    pub roll_rad: f64,
+    /// Pitch, rad.
+    pub pitch_rad: f64,
+}
+
+impl Attitude {
+    /// From degrees.
+    pub fn from_degrees(roll_deg: f64, pitch_deg: f64) -> Self {
+        Self { roll_rad: roll_deg.to_radians(), pitch_rad: pitch_deg.to_radians() }
+    }
+
+    /// The world down direction in camera coordinates (x right, y down, z forward).
+    pub fn down_in_camera(&self) -> [f64; 3] {
+        let (sr, cr) = self.roll_rad.sin_cos();
+        let (sp, cp) = self.pitch_rad.sin_cos();
+        // Down in body FRD is (−sin θ, sin φ cos θ, cos φ cos θ); camera = (y, −x, z) of FRD.
+        [sr * cp, sp, cr * cp]
+    }
+}
+
+/// The ground threshold T as a function of depth: T(z) = max(T₀, k·z²).
+///
+/// Why depth-adaptive: Kinect depth comes from disparity quantised to 1/8 px, so the depth
+/// step grows as z²/348 m (11.5 mm at 2 m, 26 mm at 3 m, 72 mm at 5 m) and the axial noise
+/// grows the same way. A fixed T either floods far ground with false obstacles or misses
+/// near objects. Default T₀ = 30 mm (at 2 m the ground residual stays within ±(5.75 mm
+/// quantisation + 3.3·6 mm noise) ≈ 25 mm, while a 5 cm object stands 50 mm off the curve)
+/// and k = 4.3 mm/m² (1.5 quantisation steps), which takes over beyond 2.6 m. `--threshold`
+/// sets T₀.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Threshold {
+    /// T₀, mm.
+    pub base_mm: f64,
+    /// k, mm per m² of depth.
+    pub growth_mm_per_m2: f64,
+}
+
+impl Default for Threshold {
+    fn default() -> Self {
+        Self { base_mm: 30.0, growth_mm_per_m2: 4.3 }
+    }
+}
+
+impl Threshold {
+    /// T at depth `z_mm`, mm.
+    pub fn at(&self, z_mm: f64) -> f64 {
+        let zm = z_mm * 1e-3;
+        self.base_mm.max(self.growth_mm_per_m2 * zm * zm)
+    }
+}
+
+/// All detector parameters. `Default` holds the documented defaults.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DetectorConfig {
+    /// The algorithm.
+    pub method: Method,
+    /// The ground threshold.
+    pub threshold: Threshold,
+    /// Readings above this are treated as no reading (the thesis's 5000 mm).
+    pub max_depth_mm: u16,
+    /// Median window over the envelope, rows (odd). Default 7: wide enough to remove the
+    /// one-row spikes that 1/8-px disparity steps and dropouts leave in a row maximum, narrow
+    /// enough to keep the edges of a row-covering object (a 5 cm object at 2 m spans 14 rows).
+    pub median_window: usize,
+    /// Row-histogram bin width for the roll search, mm. Default 20: about two disparity steps
+    /// at 2 m, so an aligned noisy row lands in one or two bins while a row misaligned by a
+    /// few degrees over a tilted plane spreads over several.
+    pub histogram_bin_mm: f64,
+    /// A3 search: largest |angle|, degrees (thesis: 30).
+    pub a3_max_deg: f64,
+    /// A3 search: step, degrees (thesis: 2).
+    pub a3_step_deg: f64,
+    /// A view with fewer valid pixels than this fraction is `unknown`.
+    pub min_valid_fraction: f64,
+    /// A fit with a larger envelope RMS than this is not trusted (`unknown`), mm.
+    pub max_fit_rms_mm: f64,
+    /// Smallest obstacle that makes a view unsafe, m.
+    pub min_obstacle_m: f64,
+    /// Vehicle footprint (diagonal span), m.
+    pub footprint_m: f64,
+    /// Margin added to the footprint for the landing disc, m.
+    pub footprint_margin_m: f64,
+    /// Reference curve for A1 (from [`crate::a1::calibrate`]).
+    pub calibration: Option<GroundCurve>,
+    /// RANSAC hypotheses.
+    pub ransac_iterations: usize,
+    /// Seed of the RANSAC sampler.
+    pub seed: u64,
+    /// V-disparity Hough angle range, degrees (Matlab `hough` convention; thesis [−60, −30]).
+    pub vdisp_theta_deg: (f64, f64),
+}
+
+impl Default for DetectorConfig {
+    fn default() -> Self {
+        Self {
+            method: Method::Lz,
+            threshold: Threshold::default(),
+            max_depth_mm: 5000,
+            median_window: 7,
+            histogram_bin_mm: 20.0,
+            a3_max_deg: 30.0,
+            a3_step_deg: 2.0,
+            min_valid_fraction: 0.25,
+            max_fit_rms_mm: 40.0,
+            min_obstacle_m: 0.05,
+            footprint_m: 0.62,
+            footprint_margin_m: 0.18,
+            calibration: None,
+            ransac_iterations: 200,
+            seed: 0x5eed,
+            vdisp_theta_deg: (-60.0, -30.0),
+        }
+    }
+}
+
+impl DetectorConfig {
+    /// The default configuration with `method`.
+    pub fn with_method(method: Method) -> Self {
+        Self { method, ..Self::default() }
+    }
+}

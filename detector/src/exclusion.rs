@@ -1,0 +1,184 @@
+//! The exclusion rules that pick which envelope rows the ground curve is fitted to.
+//!
+//! Rows are in canonical orientation: row 0 at the top (far), depth of the ground falling
+//! toward the bottom (near). In order:
+//! 1. Rows with no valid reading (zeros, readings above the range cap) are out (NaN).
+//! 2. Past the highest peak: scanning from the peak toward the top, the first row that falls
+//!    more than a noise tolerance (T/2 at the peak depth) below the peak, and everything above
+//!    it, is out (walls and obstacles at the far end). The tolerance is our choice: with a
+//!    level down-facing camera the envelope is flat and its maximum lands on a random row; the
+//!    thesis's strict rule would throw away a random part of the view.
+//! 3. Row-covering objects: scanning upward, a negative jump (the envelope drops by more than
+//!    J) followed by a positive one marks rows covered by an object; they are out. We treat
+//!    the mirror case the same way — a positive jump followed by a negative one is a drop-off
+//!    (pit, hole, stairs down) covering those rows, which the thesis notes only raises the
+//!    fitting error.
+//! 4. Any jump still left (an object covering rows at the bottom, which the thesis cannot
+//!    locate, or a step to a lower level) splits the rows into segments; the longest one is
+//!    kept. Either way the other part reads as non-ground.
+//!
+//! J(z) = max(2.5·T(z), 0.03·z): several thresholds, and never less than the per-row growth
+//! of far ground in a forward view (≈ 40–60 mm/row at 4–5 m).
+
+use crate::config::Threshold;
+
+/// Which rules removed rows, for diagnostics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Exclusions {
+    /// Rows left for the fit.
+    pub kept: usize,
+    /// Rows removed past the peak.
+    pub past_peak: usize,
+    /// Rows removed as row-covering objects or drop-offs.
+    pub covering: usize,
+    /// Rows removed as shorter segments.
+    pub segments: usize,
+}
+
+fn jump(th: &Threshold, z: f64) -> f64 {
+    (2.5 * th.at(z)).max(0.03 * z)
+}
+
+/// Marks in `keep` the rows of `filtered` (NaN = invalid) the curve is fitted to. `order` is
+/// scratch. Allocates nothing once `order` has capacity for every row.
+pub fn select_rows(filtered: &[f64], th: &Threshold, keep: &mut [bool], order: &mut Vec<usize>) -> Exclusions {
+    let n = filtered.len();
+    let keep = &mut keep[..n];
+    let mut ex = Exclusions::default();
+    for (k, e) in keep.iter_mut().zip(filtered) {
+        *k = !e.is_nan();
+    }
+    // Bottom-to-top order of valid rows.
+    order.clear();
+    order.extend((0..n).rev().filter(|&r| keep[r]));
+    let diff = |order: &[usize], k: usize| filtered[order[k + 1]] - filtered[order[k]];
+    // Rule 3 (applied first, so a drop-off hill is not taken for the highest peak).
+    let m = order.len();
+    let mut k = 0;
+    while k + 1 < m {
+        let d = diff(order, k);
+        let j = jump(th, filtered[order[k]]);
+        if d.abs() > j {
+            let sign = d.signum();
+            let close = (k + 1..m - 1).find(|&q| {
+                let dq = diff(order, q);
+                dq.signum() == -sign && dq.abs() > jump(th, filtered[order[q]])
+            });
+            if let Some(q) = close {
+                for &r in &order[k + 1..=q] {
+                    keep[r] = false;
+                    ex.covering += 1;
+                }
+                k = q + 1;
+                continue;
+            }
+        }
+        k += 1;
+    }
+    // Rule 2: past the highest peak.
+    let mut peak: Option<usize> = None;
+    for (r, &e) in filtered.iter().enumerate() {
+        if keep[r] && peak.is_none_or(|p| e > filtered[p]) {
+            peak = Some(r);
+        }
+    }
+    let Some(peak) = peak else {
+        return ex;
+    };
+    let floor = filtered[peak] - 0.5 * th.at(filtered[peak]);
+    if let Some(cut) = (0..peak).rev().find(|&r| keep[r] && filtered[r] < floor) {
+        for k in keep.iter_mut().take(cut + 1) {
+            if *k {
+                *k = false;
+                ex.past_peak += 1;
+            }
+        }
+    }
+    // Rule 4: longest segment between remaining jumps.
+    order.retain(|&r| keep[r]);
+    let m = order.len();
+    let (mut best_start, mut best_len) = (0, 0);
+    let mut start = 0;
+    for k in 0..m {
+        let end_here = k + 1 == m || diff(order, k).abs() > jump(th, filtered[order[k]]);
+        if end_here {
+            if k + 1 - start > best_len {
+                best_len = k + 1 - start;
+                best_start = start;
+            }
+            start = k + 1;
+        }
+    }
+    for (k, &r) in order.iter().enumerate() {
+        if k < best_start || k >= best_start + best_len {
+            keep[r] = false;
+            ex.segments += 1;
+        }
+    }
+    ex.kept = best_len;
+    ex
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(e: &[f64]) -> (Vec<bool>, Exclusions) {
+        let mut keep = vec![false; e.len()];
+        let mut order = Vec::new();
+        let ex = select_rows(e, &Threshold::default(), &mut keep, &mut order);
+        (keep, ex)
+    }
+
+    #[test]
+    fn flat_envelope_keeps_everything() {
+        let e: Vec<f64> = (0..100).map(|i| 2000.0 + (i % 3) as f64 * 4.0).collect();
+        let (keep, ex) = run(&e);
+        assert!(keep.iter().all(|&k| k));
+        assert_eq!(ex.kept, 100);
+    }
+
+    #[test]
+    fn wall_past_the_peak_is_excluded() {
+        // rows 0..30 a wall at 3000, rows 30..100 ground falling from 4000 to 1000.
+        let e: Vec<f64> =
+            (0..100).map(|i| if i < 30 { 3000.0 } else { 4000.0 - (i - 30) as f64 * 40.0 }).collect();
+        let (keep, ex) = run(&e);
+        assert!(keep[..30].iter().all(|&k| !k));
+        assert!(keep[30..].iter().all(|&k| k));
+        assert_eq!(ex.past_peak, 30);
+    }
+
+    #[test]
+    fn row_covering_beam_is_excluded() {
+        let e: Vec<f64> = (0..100).map(|i| if (40..50).contains(&i) { 1200.0 } else { 2000.0 }).collect();
+        let (keep, ex) = run(&e);
+        assert!(keep[40..50].iter().all(|&k| !k));
+        assert_eq!(ex.covering, 10);
+        assert_eq!(keep.iter().filter(|&&k| k).count(), 90);
+    }
+
+    #[test]
+    fn pit_rows_are_excluded() {
+        let e: Vec<f64> = (0..100).map(|i| if (40..50).contains(&i) { 2600.0 } else { 2000.0 }).collect();
+        let (keep, _) = run(&e);
+        assert!(keep[40..50].iter().all(|&k| !k));
+        assert!(keep[..40].iter().all(|&k| k));
+    }
+
+    #[test]
+    fn bottom_object_loses_to_the_longer_ground() {
+        // rows 80..100 (bottom) covered by an object at 1000, ground 2000 above.
+        let e: Vec<f64> = (0..100).map(|i| if i >= 80 { 1000.0 } else { 2000.0 }).collect();
+        let (keep, ex) = run(&e);
+        assert!(keep[80..].iter().all(|&k| !k));
+        assert_eq!(ex.kept, 80);
+    }
+
+    #[test]
+    fn nan_only() {
+        let (keep, ex) = run(&[f64::NAN; 5]);
+        assert!(keep.iter().all(|&k| !k));
+        assert_eq!(ex.kept, 0);
+    }
+}

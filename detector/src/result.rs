@@ -1,0 +1,75 @@
+//! What one detection produces.
+
+use crate::config::Method;
+use crate::curve::GroundCurve;
+use crate::exclusion::Exclusions;
+use crate::landing_point::LandingPoint;
+use crate::verdict::{Reason, Verdict};
+
+/// The result of [`crate::Detector::detect`]; owned by the detector and overwritten by the
+/// next frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DetectionResult {
+    /// The method that produced it.
+    pub method: Method,
+    /// Frame width, pixels.
+    pub width: usize,
+    /// Frame height, pixels.
+    pub height: usize,
+    /// Per-pixel classes, row-major, in the input image's coordinates: [`crate::mask::GROUND`],
+    /// [`crate::mask::OBSTACLE`] or [`crate::mask::UNKNOWN`].
+    pub mask: Vec<u8>,
+    /// The fitted ground curve, in rows of the rotated and flipped image (`roll_deg`,
+    /// `flipped`); `None` for RANSAC or when no fit was possible.
+    pub curve: Option<GroundCurve>,
+    /// RMS error of the curve fit to the envelope (A2 family), of the calibration (A1), or of
+    /// the plane inliers (RANSAC), mm. The thesis's confidence signal.
+    pub fit_rms_mm: Option<f64>,
+    /// Angle of the lines that became rows, degrees from image +x toward image +y; a camera
+    /// rolled by φ about its optical axis gives −φ.
+    pub roll_deg: f64,
+    /// Whether the rows were flipped upside down.
+    pub flipped: bool,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Why.
+    pub reason: Reason,
+    /// Valid readings / all pixels.
+    pub valid_fraction: f64,
+    /// Obstacle pixels / valid readings (before the size filter).
+    pub obstacle_fraction: f64,
+    /// Obstacles at or above the minimum size.
+    pub obstacles: usize,
+    /// Area of the largest connected obstacle region, m².
+    pub largest_obstacle_m2: f64,
+    /// The best landing point, when a disc of the footprint plus margin fits.
+    pub landing_point: Option<LandingPoint>,
+    /// Which exclusion rules removed envelope rows.
+    pub exclusions: Exclusions,
+    /// The RANSAC plane (n_x, n_y, n_z, d) with n·P = d in camera metres.
+    pub plane: Option<[f64; 4]>,
+}
+
+impl DetectionResult {
+    pub(crate) fn empty(method: Method) -> Self {
+        Self {
+            method,
+            width: 0,
+            height: 0,
+            mask: Vec::new(),
+            curve: None,
+            fit_rms_mm: None,
+            roll_deg: 0.0,
+            flipped: false,
+            verdict: Verdict::Unknown,
+            reason: Reason::TooFewReadings,
+            valid_fraction: 0.0,
+            obstacle_fraction: 0.0,
+            obstacles: 0,
+            largest_obstacle_m2: 0.0,
+            landing_point: None,
+            exclusions: Exclusions::default(),
+            plane: None,
+        }
+    }
+}
