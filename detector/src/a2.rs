@@ -21,6 +21,8 @@ use crate::rotate::RowMap;
 const RATIO_LO: f64 = 0.9;
 const RATIO_STEP: f64 = 0.0005;
 const RATIO_BINS: usize = 300;
+/// Refinement rounds of [`CurveStage::fit`].
+pub const REFIT_ROUNDS: usize = 3;
 
 /// Buffers of the curve stages, reused frame to frame.
 #[derive(Debug, Default, Clone)]
@@ -94,9 +96,38 @@ impl CurveStage {
         self.filtered[..rows].reverse();
     }
 
-    /// Applies the exclusion rules and fits the curve to the kept rows.
+    /// Applies the exclusion rules and fits the curve to the kept rows, then refines: rows
+    /// whose envelope is more than 2·T off the fitted curve are dropped and the curve refitted,
+    /// up to [`REFIT_ROUNDS`] times (the iterative refinement the thesis proposes as future
+    /// work; it removes drop-off and object rows whose edges are too gradual for the jump
+    /// rules).
     pub fn fit(&mut self, rows: usize, cfg: &DetectorConfig) -> (Result<CurveFit, FitError>, Exclusions) {
-        let ex = exclusion::select_rows(&self.filtered[..rows], &cfg.threshold, &mut self.keep, &mut self.order);
+        let mut ex = exclusion::select_rows(&self.filtered[..rows], &cfg.threshold, &mut self.keep, &mut self.order);
+        let mut result = self.fit_kept(rows);
+        for _ in 0..REFIT_ROUNDS {
+            let Ok(f) = &result else { break };
+            let curve = f.curve;
+            let mut dropped = 0;
+            for r in 0..rows {
+                if self.keep[r] {
+                    let c = curve.eval(r as f64);
+                    if (self.filtered[r] - c).abs() > 2.0 * cfg.threshold.at(c) {
+                        self.keep[r] = false;
+                        dropped += 1;
+                    }
+                }
+            }
+            if dropped == 0 {
+                break;
+            }
+            ex.refit += dropped;
+            ex.kept -= dropped.min(ex.kept);
+            result = self.fit_kept(rows);
+        }
+        (result, ex)
+    }
+
+    fn fit_kept(&mut self, rows: usize) -> Result<CurveFit, FitError> {
         self.fit_rows.clear();
         self.fit_z.clear();
         for r in 0..rows {
@@ -105,7 +136,7 @@ impl CurveStage {
                 self.fit_z.push(self.filtered[r]);
             }
         }
-        (curve::fit(&self.fit_rows, &self.fit_z), ex)
+        curve::fit(&self.fit_rows, &self.fit_z)
     }
 
     /// Sets the expected depth of every row from `curve`.

@@ -99,7 +99,8 @@ impl Attitude {
 /// grows the same way. A fixed T either floods far ground with false obstacles or misses
 /// near objects. Default T₀ = 30 mm (at 2 m the ground residual stays within ±(5.75 mm
 /// quantisation + 3.3·6 mm noise) ≈ 25 mm, while a 5 cm object stands 50 mm off the curve)
-/// and k = 4.3 mm/m² (1.5 quantisation steps), which takes over beyond 2.6 m. `--threshold`
+/// and k = 7 mm/m² (about 2.4 disparity steps, the 99.9 % bound of uniform rounding plus
+/// the axial noise, which is about half a step at every range), which takes over beyond 2.07 m. `--threshold`
 /// sets T₀.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Threshold {
@@ -111,7 +112,7 @@ pub struct Threshold {
 
 impl Default for Threshold {
     fn default() -> Self {
-        Self { base_mm: 30.0, growth_mm_per_m2: 4.3 }
+        Self { base_mm: 30.0, growth_mm_per_m2: 7.0 }
     }
 }
 

@@ -24,6 +24,9 @@ pub const MIN_FIT_POINTS: usize = 8;
 pub const MAX_ITERATIONS: usize = 200;
 /// Largest |exponent| over the normalised row span accepted during the fit (e^60 ≈ 1e26).
 const MAX_EXPONENT: f64 = 60.0;
+/// Converged when an accepted step lowers the cost by less than this fraction (Matlab's
+/// default `TolFun` is the same 1e-6).
+const REL_TOL: f64 = 1e-6;
 
 /// The ground curve f(y) = a·e^(b·y) + c·e^(d·y): expected ground depth (mm) at row y.
 ///
@@ -256,7 +259,7 @@ fn levenberg_marquardt(
                     p = q;
                     cost = c;
                     lambda = (lambda / 3.0).max(1e-12);
-                    if decrease <= 1e-9 * cost || cost <= 1e-20 * data.len() as f64 {
+                    if decrease <= REL_TOL * cost || cost <= 1e-20 * data.len() as f64 {
                         return Ok((p, cost, it));
                     }
                     break;

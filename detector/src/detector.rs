@@ -267,3 +267,12 @@ fn curve_model(
     r.fit_rms_mm = Some(fit.rms_mm);
     Model::Rows(map)
 }
+
+impl Detector {
+    /// Envelope, counts, filtered envelope, kept rows and expected depth of the last curve
+    /// fit (diagnostics).
+    pub fn debug_stage(&self) -> (&[u16], &[u32], &[f64], &[bool], &[f64]) {
+        let s = &self.stage;
+        (&s.env, &s.count, &s.filtered, &s.keep, &s.expected)
+    }
+}

@@ -9,7 +9,9 @@
 //!    level down-facing camera the envelope is flat and its maximum lands on a random row; the
 //!    thesis's strict rule would throw away a random part of the view.
 //! 3. Row-covering objects: scanning upward, a negative jump (the envelope drops by more than
-//!    J) followed by a positive one marks rows covered by an object; they are out. We treat
+//!    J within [`JUMP_SPAN`] rows) followed by a positive one marks rows covered by an
+//!    object; they are out (with up to [`JUMP_SPAN`] rows either side). This rule runs before
+//!    rule 2. We treat
 //!    the mirror case the same way — a positive jump followed by a negative one is a drop-off
 //!    (pit, hole, stairs down) covering those rows, which the thesis notes only raises the
 //!    fitting error.
@@ -33,7 +35,12 @@ pub struct Exclusions {
     pub covering: usize,
     /// Rows removed as shorter segments.
     pub segments: usize,
+    /// Rows removed by the refinement after the first fit ([`crate::a2::CurveStage::fit`]).
+    pub refit: usize,
 }
+
+/// Rows over which the envelope derivative of rule 3 is taken.
+pub const JUMP_SPAN: usize = 4;
 
 fn jump(th: &Threshold, z: f64) -> f64 {
     (2.5 * th.at(z)).max(0.03 * z)
@@ -52,26 +59,59 @@ pub fn select_rows(filtered: &[f64], th: &Threshold, keep: &mut [bool], order: &
     order.clear();
     order.extend((0..n).rev().filter(|&r| keep[r]));
     let diff = |order: &[usize], k: usize| filtered[order[k + 1]] - filtered[order[k]];
-    // Rule 3 (applied first, so a drop-off hill is not taken for the highest peak).
+    // Rule 3 (applied first, so a drop-off hill is not taken for the highest peak). The
+    // derivative is taken over JUMP_SPAN rows so that edges seen at an angle, which rise
+    // over several rows, still count; consecutive rows over the limit form one event.
     let m = order.len();
     let mut k = 0;
+    let event_at = |order: &[usize], k: usize| -> i8 {
+        let j = (k + JUMP_SPAN).min(m - 1);
+        let d = filtered[order[j]] - filtered[order[k]];
+        let lim = jump(th, filtered[order[k]]);
+        if d > lim {
+            1
+        } else if d < -lim {
+            -1
+        } else {
+            0
+        }
+    };
     while k + 1 < m {
-        let d = diff(order, k);
-        let j = jump(th, filtered[order[k]]);
-        if d.abs() > j {
-            let sign = d.signum();
-            let close = (k + 1..m - 1).find(|&q| {
-                let dq = diff(order, q);
-                dq.signum() == -sign && dq.abs() > jump(th, filtered[order[q]])
-            });
-            if let Some(q) = close {
-                for &r in &order[k + 1..=q] {
-                    keep[r] = false;
-                    ex.covering += 1;
+        let sign = event_at(order, k);
+        if sign != 0 {
+            let start = k;
+            let mut end = k;
+            while end + 1 < m - 1 && event_at(order, end + 1) == sign {
+                end += 1;
+            }
+            // The next event of the opposite sign.
+            let mut q = end + 1;
+            let mut close = None;
+            while q + 1 < m {
+                let sq = event_at(order, q);
+                if sq == -sign {
+                    let mut qe = q;
+                    while qe + 1 < m - 1 && event_at(order, qe + 1) == -sign {
+                        qe += 1;
+                    }
+                    close = Some(qe);
+                    break;
                 }
-                k = q + 1;
+                q += 1;
+            }
+            if let Some(qe) = close {
+                let last = (qe + JUMP_SPAN).min(m - 1);
+                for &r in &order[start + 1..=last] {
+                    if keep[r] {
+                        keep[r] = false;
+                        ex.covering += 1;
+                    }
+                }
+                k = last + 1;
                 continue;
             }
+            k = end + 1;
+            continue;
         }
         k += 1;
     }
@@ -140,9 +180,11 @@ mod tests {
 
     #[test]
     fn wall_past_the_peak_is_excluded() {
-        // rows 0..30 a wall at 3000, rows 30..100 ground falling from 4000 to 1000.
-        let e: Vec<f64> =
-            (0..100).map(|i| if i < 30 { 3000.0 } else { 4000.0 - (i - 30) as f64 * 40.0 }).collect();
+        // rows 0..30 a wall at 3000; rows 30..100 ground as a forward camera sees it,
+        // z = 1/(1/4000 + 2.5e-6·(row − 30)) (40 mm/row at 4 m, falling to 2.4 m).
+        let e: Vec<f64> = (0..100)
+            .map(|i| if i < 30 { 3000.0 } else { 1.0 / (1.0 / 4000.0 + 2.5e-6 * (i - 30) as f64) })
+            .collect();
         let (keep, ex) = run(&e);
         assert!(keep[..30].iter().all(|&k| !k));
         assert!(keep[30..].iter().all(|&k| k));
@@ -154,8 +196,10 @@ mod tests {
         let e: Vec<f64> = (0..100).map(|i| if (40..50).contains(&i) { 1200.0 } else { 2000.0 }).collect();
         let (keep, ex) = run(&e);
         assert!(keep[40..50].iter().all(|&k| !k));
-        assert_eq!(ex.covering, 10);
-        assert_eq!(keep.iter().filter(|&&k| k).count(), 90);
+        // The span derivative may take up to JUMP_SPAN ground rows on each side with it.
+        assert!((10..=10 + 2 * JUMP_SPAN).contains(&ex.covering), "{ex:?}");
+        assert!(keep[..40 - JUMP_SPAN].iter().all(|&k| k));
+        assert!(keep[50 + JUMP_SPAN..].iter().all(|&k| k));
     }
 
     #[test]
@@ -163,7 +207,8 @@ mod tests {
         let e: Vec<f64> = (0..100).map(|i| if (40..50).contains(&i) { 2600.0 } else { 2000.0 }).collect();
         let (keep, _) = run(&e);
         assert!(keep[40..50].iter().all(|&k| !k));
-        assert!(keep[..40].iter().all(|&k| k));
+        assert!(keep[..40 - JUMP_SPAN].iter().all(|&k| k));
+        assert!(keep[50 + JUMP_SPAN..].iter().all(|&k| k));
     }
 
     #[test]

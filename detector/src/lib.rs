@@ -44,6 +44,7 @@ pub mod ransac;
 pub mod report;
 pub mod result;
 pub mod roll;
+pub mod scenes;
 pub mod rotate;
 pub mod synth;
 pub mod vdisparity;
