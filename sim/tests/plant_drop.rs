@@ -58,14 +58,26 @@ fn twenty_centimetre_drop_is_soft() {
     }
     let td = plant.touchdowns().first().expect("touched down").clone();
     let v = (2.0 * G * 0.2).sqrt();
-    assert!((td.vertical_speed_mps - v).abs() < 0.05 * v, "{}", td.vertical_speed_mps);
+    assert!(
+        (td.vertical_speed_mps - v).abs() < 0.05 * v,
+        "{}",
+        td.vertical_speed_mps
+    );
     assert!(plant.crash().is_none(), "{:?}", plant.crash());
     let truth = plant.truth();
     assert!(truth.on_ground);
-    assert!(truth.velocity_mps.length() < 0.02, "{:?}", truth.velocity_mps);
+    assert!(
+        truth.velocity_mps.length() < 0.02,
+        "{:?}",
+        truth.velocity_mps
+    );
     // Resting: the gear feet (radius 0.01 m) stand on z = 0.
     let rest = plant.layout().com_height_above_feet_m();
-    assert!((truth.position_m.z - rest).abs() < 5e-3, "{} vs {rest}", truth.position_m.z);
+    assert!(
+        (truth.position_m.z - rest).abs() < 5e-3,
+        "{} vs {rest}",
+        truth.position_m.z
+    );
     // At rest an ideal accelerometer reads +g along body z.
     assert!((truth.specific_force_body_mps2.z - G).abs() < 0.05);
 }

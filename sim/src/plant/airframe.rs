@@ -94,10 +94,22 @@ pub const MOTOR_SPIN: [Spin; 4] = [Spin::Ccw, Spin::Ccw, Spin::Cw, Spin::Cw];
 
 /// Unit (x, y) direction of each motor from the frame centre (body FLU), index 0..3.
 pub const MOTOR_DIRECTION_XY: [[f64; 2]; 4] = [
-    [std::f64::consts::FRAC_1_SQRT_2, -std::f64::consts::FRAC_1_SQRT_2],
-    [-std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2],
-    [std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2],
-    [-std::f64::consts::FRAC_1_SQRT_2, -std::f64::consts::FRAC_1_SQRT_2],
+    [
+        std::f64::consts::FRAC_1_SQRT_2,
+        -std::f64::consts::FRAC_1_SQRT_2,
+    ],
+    [
+        -std::f64::consts::FRAC_1_SQRT_2,
+        std::f64::consts::FRAC_1_SQRT_2,
+    ],
+    [
+        std::f64::consts::FRAC_1_SQRT_2,
+        std::f64::consts::FRAC_1_SQRT_2,
+    ],
+    [
+        -std::f64::consts::FRAC_1_SQRT_2,
+        -std::f64::consts::FRAC_1_SQRT_2,
+    ],
 ];
 
 /// Physical parameters of the quadcopter. `Default` is the thesis airframe.
@@ -174,8 +186,15 @@ impl AirframeParams {
     /// Checks every field; `prefix` is prepended to the field name in the error.
     pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
         validate::positive(prefix, "mass_kg", self.mass_kg)?;
+        validate::in_range(prefix, "mass_kg", self.mass_kg, 0.01, 1000.0)?;
         validate::in_range(prefix, "rotor_to_rotor_m", self.rotor_to_rotor_m, 0.1, 5.0)?;
-        validate::positive(prefix, "max_thrust_per_rotor_g", self.max_thrust_per_rotor_g)?;
+        validate::in_range(
+            prefix,
+            "max_thrust_per_rotor_g",
+            self.max_thrust_per_rotor_g,
+            1.0,
+            1e6,
+        )?;
         validate::in_range(
             prefix,
             "motor_time_constant_s",
@@ -184,7 +203,13 @@ impl AirframeParams {
             10.0,
         )?;
         validate::in_range(prefix, "thrust_expo", self.thrust_expo, 0.0, 1.0)?;
-        validate::positive(prefix, "nominal_voltage_v", self.nominal_voltage_v)?;
+        validate::in_range(
+            prefix,
+            "nominal_voltage_v",
+            self.nominal_voltage_v,
+            1.0,
+            100.0,
+        )?;
         validate::in_range(
             prefix,
             "yaw_torque_per_thrust_m",
@@ -193,12 +218,24 @@ impl AirframeParams {
             1.0,
         )?;
         validate::in_range(prefix, "prop_radius_m", self.prop_radius_m, 0.01, 2.0)?;
-        validate::in_range(prefix, "gear_leg_length_m", self.gear_leg_length_m, 0.1, 2.0)?;
-        validate::in_range(prefix, "gear_foot_spread_m", self.gear_foot_spread_m, 0.02, 5.0)?;
+        validate::in_range(
+            prefix,
+            "gear_leg_length_m",
+            self.gear_leg_length_m,
+            0.1,
+            2.0,
+        )?;
+        validate::in_range(
+            prefix,
+            "gear_foot_spread_m",
+            self.gear_foot_spread_m,
+            0.02,
+            5.0,
+        )?;
         validate::in_range(prefix, "gear_friction", self.gear_friction, 0.0, 10.0)?;
         if let Some(i) = self.inertia_kg_m2 {
             for v in i {
-                validate::positive(prefix, "inertia_kg_m2", v)?;
+                validate::in_range(prefix, "inertia_kg_m2", v, 1e-5, 1e4)?;
             }
         }
         let drag_prefix = if prefix.is_empty() {
@@ -215,8 +252,14 @@ impl AirframeParams {
             1.0,
         )?;
         validate::in_range(prefix, "drive_efficiency", self.drive_efficiency, 0.05, 1.0)?;
-        validate::non_negative(prefix, "avionics_power_w", self.avionics_power_w)?;
-        validate::positive(prefix, "air_density_kg_m3", self.air_density_kg_m3)?;
+        validate::in_range(prefix, "avionics_power_w", self.avionics_power_w, 0.0, 1e4)?;
+        validate::in_range(
+            prefix,
+            "air_density_kg_m3",
+            self.air_density_kg_m3,
+            0.01,
+            10.0,
+        )?;
         Ok(())
     }
 
@@ -322,15 +365,18 @@ impl Layout {
             }
         };
         let arm = p.arm_length_m();
-        let rotor_positions_m = MOTOR_DIRECTION_XY
-            .map(|d| DVec3::new(d[0] * arm, d[1] * arm, PROP_Z) - com);
+        let rotor_positions_m =
+            MOTOR_DIRECTION_XY.map(|d| DVec3::new(d[0] * arm, d[1] * arm, PROP_Z) - com);
         let h = 0.5 * p.gear_foot_spread_m;
         let foot_z = FRAME_UNDERSIDE_Z - p.gear_leg_length_m + GEAR_FOOT_RADIUS_M;
-        let gear_feet_m = [[h, -h], [-h, h], [h, h], [-h, -h]]
-            .map(|[x, y]| DVec3::new(x, y, foot_z) - com);
+        let gear_feet_m =
+            [[h, -h], [-h, h], [h, h], [-h, -h]].map(|[x, y]| DVec3::new(x, y, foot_z) - com);
         let body_box_center_m = DVec3::new(0.0, 0.0, 0.5 * (STACK_Z.0 + STACK_Z.1)) - com;
-        let body_box_half_m =
-            DVec3::new(BODY_HALF_XY.0, BODY_HALF_XY.1, 0.5 * (STACK_Z.1 - STACK_Z.0));
+        let body_box_half_m = DVec3::new(
+            BODY_HALF_XY.0,
+            BODY_HALF_XY.1,
+            0.5 * (STACK_Z.1 - STACK_Z.0),
+        );
         Layout {
             com_in_frame_m: com,
             layout_inertia_kg_m2: inertia,

@@ -50,7 +50,7 @@ impl BatteryParams {
                 "expected 1 to 14 cells",
             ));
         }
-        validate::positive(prefix, "capacity_mah", self.capacity_mah)?;
+        validate::in_range(prefix, "capacity_mah", self.capacity_mah, 1.0, 1e7)?;
         validate::in_range(
             prefix,
             "internal_resistance_ohm",
@@ -87,7 +87,11 @@ const OCV_TABLE: [(f64, f64); 12] = [
 
 /// Open-circuit pack voltage at state of charge `soc` (clamped to [0, 1]).
 pub fn open_circuit_voltage(p: &BatteryParams, soc: f64) -> f64 {
-    let s = if soc.is_nan() { 0.0 } else { soc.clamp(0.0, 1.0) };
+    let s = if soc.is_nan() {
+        0.0
+    } else {
+        soc.clamp(0.0, 1.0)
+    };
     let mut cell = OCV_TABLE[OCV_TABLE.len() - 1].1;
     for w in OCV_TABLE.windows(2) {
         let ((s0, v0), (s1, v1)) = (w[0], w[1]);
@@ -160,8 +164,8 @@ impl Battery {
         self.state = BatteryState {
             voltage_v: v,
             current_a: i,
-            consumed_mah: self.consumed_mah - (1.0 - self.params.initial_charge_fraction)
-                * self.params.capacity_mah,
+            consumed_mah: self.consumed_mah
+                - (1.0 - self.params.initial_charge_fraction) * self.params.capacity_mah,
             remaining_fraction: soc,
             open_circuit_voltage_v: ocv,
         };

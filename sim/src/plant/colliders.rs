@@ -19,9 +19,7 @@ use rapier3d::prelude::*;
 
 use crate::scene::{self, object_id, Pit, Scene, Shape};
 
-use super::airframe::{
-    AirframeParams, Layout, GEAR_FOOT_RADIUS_M, ROTOR_DISC_HALF_HEIGHT_M,
-};
+use super::airframe::{AirframeParams, Layout, GEAR_FOOT_RADIUS_M, ROTOR_DISC_HALF_HEIGHT_M};
 
 /// Which part of the vehicle a collider is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -159,10 +157,22 @@ fn pit_colliders(pit: &Pit, friction: f32) -> Vec<Collider> {
             DVec3::new(0.0, 0.0, -d - floor_half_t),
             DVec3::new(hx + w, hy + w, floor_half_t),
         ),
-        (DVec3::new(hx + 0.5 * w, 0.0, -0.5 * d), DVec3::new(0.5 * w, hy + w, 0.5 * d)),
-        (DVec3::new(-hx - 0.5 * w, 0.0, -0.5 * d), DVec3::new(0.5 * w, hy + w, 0.5 * d)),
-        (DVec3::new(0.0, hy + 0.5 * w, -0.5 * d), DVec3::new(hx, 0.5 * w, 0.5 * d)),
-        (DVec3::new(0.0, -hy - 0.5 * w, -0.5 * d), DVec3::new(hx, 0.5 * w, 0.5 * d)),
+        (
+            DVec3::new(hx + 0.5 * w, 0.0, -0.5 * d),
+            DVec3::new(0.5 * w, hy + w, 0.5 * d),
+        ),
+        (
+            DVec3::new(-hx - 0.5 * w, 0.0, -0.5 * d),
+            DVec3::new(0.5 * w, hy + w, 0.5 * d),
+        ),
+        (
+            DVec3::new(0.0, hy + 0.5 * w, -0.5 * d),
+            DVec3::new(hx, 0.5 * w, 0.5 * d),
+        ),
+        (
+            DVec3::new(0.0, -hy - 0.5 * w, -0.5 * d),
+            DVec3::new(hx, 0.5 * w, 0.5 * d),
+        ),
     ];
     pieces
         .iter()
@@ -276,8 +286,8 @@ impl PitHook {
 
 impl PhysicsHooks for PitHook {
     fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
-        let ground_is_1 = context.colliders[context.collider1].user_data
-            == static_tag(object_id::GROUND);
+        let ground_is_1 =
+            context.colliders[context.collider1].user_data == static_tag(object_id::GROUND);
         if let Some(m) = context.rigid_mut() {
             m.solver_contacts.retain(|c| {
                 let p = if ground_is_1 { c.anchor1 } else { c.anchor2 };

@@ -52,7 +52,10 @@ pub fn finite(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(ParamError::new(join(prefix, name), "expected a finite number"))
+        Err(ParamError::new(
+            join(prefix, name),
+            "expected a finite number",
+        ))
     }
 }
 

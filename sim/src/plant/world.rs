@@ -72,6 +72,18 @@ pub struct Plant {
     dt: f64,
 }
 
+impl std::fmt::Debug for Plant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Plant")
+            .field("tick", &self.tick)
+            .field("state", &self.state)
+            .field("stepped_by_rapier", &self.in_rapier)
+            .field("touchdowns", &self.detector.touchdowns().len())
+            .field("crash", &self.detector.crash())
+            .finish_non_exhaustive()
+    }
+}
+
 impl Plant {
     /// Physics steps per second.
     pub const STEP_HZ: u32 = 1200;
@@ -85,9 +97,13 @@ impl Plant {
         scene.validate()?;
         let dt = 1.0 / Self::STEP_HZ as f64;
         let layout = Layout::new(&config.airframe);
-        let mut world = PhysicsWorld::default();
-        world.gravity = Vector::new(0.0, 0.0, -GRAVITY_MPS2 as f32);
+        let mut world = PhysicsWorld {
+            gravity: Vector::new(0.0, 0.0, -GRAVITY_MPS2 as f32),
+            ..PhysicsWorld::default()
+        };
         world.integration_parameters.dt = dt as f32;
+        // Touchdown detection reads the manifolds' separations: they must be fresh each step.
+        world.integration_parameters.contact_recycling = false;
 
         let mut ground = None;
         let mut static_aabbs = Vec::new();
@@ -184,11 +200,9 @@ impl Plant {
     fn check_start_overlap(&self) -> Result<(), PlantError> {
         for &(h, _) in &self.vehicle {
             let co = &self.world.colliders[h];
-            let hits = self.world.intersect_shape(
-                *co.position(),
-                co.shape(),
-                QueryFilter::only_fixed(),
-            );
+            let hits =
+                self.world
+                    .intersect_shape(*co.position(), co.shape(), QueryFilter::only_fixed());
             for (_, other) in hits {
                 match decode_tag(other.user_data) {
                     Err(object_id::GROUND) | Ok(_) => {}
@@ -340,12 +354,8 @@ impl Plant {
         }
         self.scan_contacts();
         let tilt = self.tilt_deg();
-        self.detector.update(
-            self.time_s(),
-            &self.contacts,
-            self.state.position,
-            tilt,
-        );
+        self.detector
+            .update(self.time_s(), &self.contacts, self.state.position, tilt);
     }
 
     fn scan_contacts(&mut self) {
@@ -371,7 +381,11 @@ impl Plant {
                         if f64::from(pt.dist) > TOUCH_DISTANCE_M {
                             return None;
                         }
-                        let local = if vehicle_first { pt.local_p1 } else { pt.local_p2 };
+                        let local = if vehicle_first {
+                            pt.local_p1
+                        } else {
+                            pt.local_p2
+                        };
                         let wp = own.position().transform_point(local).as_dvec3();
                         if object == object_id::GROUND && self.hook.in_pit(wp.x, wp.y) {
                             return None;
@@ -443,7 +457,7 @@ impl Plant {
     /// `max_m`, or `None`.
     pub fn ray_cast(&self, origin: DVec3, dir: DVec3, max_m: f64) -> Option<(f64, u16)> {
         let d = dir.normalize_or_zero();
-        if d == DVec3::ZERO || !origin.is_finite() || !(max_m > 0.0) {
+        if d == DVec3::ZERO || !origin.is_finite() || max_m.is_nan() || max_m <= 0.0 {
             return None;
         }
         let ray = Ray::new(v32(origin), v32(d));

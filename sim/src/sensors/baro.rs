@@ -47,7 +47,13 @@ impl BaroConfig {
     pub fn validate(&self) -> Result<(), SensorError> {
         super::check("baro", "rate_hz", self.rate_hz, 0.1, 400.0)?;
         super::check("baro", "noise_m", self.noise_m, 0.0, 100.0)?;
-        super::check("baro", "drift_m_per_sqrt_s", self.drift_m_per_sqrt_s, 0.0, 10.0)
+        super::check(
+            "baro",
+            "drift_m_per_sqrt_s",
+            self.drift_m_per_sqrt_s,
+            0.0,
+            10.0,
+        )
     }
 }
 

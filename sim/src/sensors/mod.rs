@@ -78,7 +78,13 @@ pub enum SensorError {
 }
 
 fn check(prefix: &str, name: &str, v: f64, lo: f64, hi: f64) -> Result<(), SensorError> {
-    Ok(validate::in_range(&format!("sensors.{prefix}"), name, v, lo, hi)?)
+    Ok(validate::in_range(
+        &format!("sensors.{prefix}"),
+        name,
+        v,
+        lo,
+        hi,
+    )?)
 }
 
 fn normal3(rng: &mut ChaCha8Rng) -> DVec3 {

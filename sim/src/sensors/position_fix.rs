@@ -103,8 +103,8 @@ impl PositionFixSensor {
     pub fn sample(&mut self, time_s: f64, position: DVec3, velocity: DVec3) -> Option<PositionFix> {
         let c = &self.config;
         if self.schedule.due(time_s) {
-            let dropped = c.dropout_probability > 0.0
-                && self.rng.random::<f64>() < c.dropout_probability;
+            let dropped =
+                c.dropout_probability > 0.0 && self.rng.random::<f64>() < c.dropout_probability;
             if !dropped {
                 let mut p = position;
                 let mut v = velocity;
