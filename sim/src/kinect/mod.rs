@@ -2,17 +2,20 @@
 //!
 //! Pipeline per shutter instant ([`Kinect::capture`]):
 //! 1. the camera pose from the vehicle pose and the [`camera::Mount`];
-//! 2. an ideal render — optical-axis depth, object id and incidence angle per pixel, plus a
-//!    second depth view from the projector centre when shadows are on — by the wgpu
-//!    rasteriser ([`gpu`]) or the analytic CPU ray caster ([`cpu`]);
+//! 2. an ideal render — optical-axis depth, object id and incidence angle per pixel (plus a
+//!    second depth view from the projector centre when the `projector_view` shadow method is
+//!    chosen) — by the wgpu rasteriser ([`gpu`]) or the analytic CPU ray caster ([`cpu`]);
 //! 3. the error model ([`error_model`]) on the CPU after readback, shared by both renderers;
 //! 4. the frame-level fault process ([`faults`]) deciding drop / stale / delivery time;
 //! 5. [`Kinect::poll`] hands out the frame whose delivery time has come.
 //!
-//! Why the projector view is a second render: the projector is offset purely along the
-//! camera's x axis with the same orientation, so a surface point's projector pixel lies in
-//! the same row, `u − f·b/z` columns away; comparing depths along the row is exact and costs
-//! one lookup per pixel, for both renderers alike.
+//! Projector shadows: the projector is offset purely along the camera's x axis with the same
+//! orientation, so the projector ray to any surface point runs along that point's image row.
+//! The default method ([`error_model::ShadowMethod::Epipolar`]) finds blocked rays with one
+//! running-maximum sweep per row of the camera depth image — no second render, identical for
+//! both renderers; the alternative renders a second view from the projector centre and
+//! compares depths along the row (exact for occluders outside the camera's view too, at twice
+//! the render cost).
 //!
 //! ```
 //! use glam::{DQuat, DVec3};
@@ -148,6 +151,7 @@ pub struct Kinect {
     backend: Backend,
     renderer_name: String,
     render: RenderOutput,
+    shadow_mask: Vec<u8>,
     errors: ErrorApplier,
     faults: FaultProcess,
     frame_counter: u64,
@@ -210,6 +214,7 @@ impl Kinect {
             backend,
             renderer_name,
             render,
+            shadow_mask: Vec::new(),
             errors,
             faults: FaultProcess::new(&config.faults, seed),
             frame_counter: 0,
@@ -283,7 +288,13 @@ impl Kinect {
             frame_index,
         };
         self.errors
-            .apply(&self.render, &ctx, &mut slot.frame.depth_mm);
+            .shadow_mask(&self.render, &ctx, &mut self.shadow_mask);
+        self.errors.apply(
+            &self.render,
+            &ctx,
+            &self.shadow_mask,
+            &mut slot.frame.depth_mm,
+        );
         slot.labels.copy_from_slice(&self.render.id);
         let f = &mut slot.frame;
         f.frame_index = frame_index;

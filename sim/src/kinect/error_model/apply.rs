@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use super::blobs::BlobField;
 use super::noise::{axial_sigma_m, lateral_sigma_px, quantise_depth_m};
-use super::{ErrorModel, ProjectorSide};
+use super::{ErrorModel, ProjectorSide, ShadowMethod};
 use crate::kinect::camera::{CameraPose, Intrinsics};
 use crate::kinect::render::RenderOutput;
 use crate::rng::{hash4, mix64, normal_from_hash, stream};
@@ -26,9 +26,36 @@ pub struct ErrorApplier {
     seed: u64,
     materials: Vec<Material>,
     ground_material: Material,
-    sun: Scene,
+    sun: Vec<SunRect>,
     material_field: BlobField,
     sun_field: BlobField,
+    cos_grazing: f64,
+}
+
+/// A sun patch with its rotation precomputed.
+#[derive(Debug, Clone, Copy)]
+struct SunRect {
+    cx: f64,
+    cy: f64,
+    c: f64,
+    s: f64,
+    hx: f64,
+    hy: f64,
+    e: f64,
+}
+
+impl SunRect {
+    #[inline]
+    fn irradiance(&self, x: f64, y: f64) -> f64 {
+        let (dx, dy) = (x - self.cx, y - self.cy);
+        let lx = self.c * dx + self.s * dy;
+        let ly = -self.s * dx + self.c * dy;
+        if lx.abs() <= self.hx && ly.abs() <= self.hy {
+            self.e
+        } else {
+            0.0
+        }
+    }
 }
 
 /// Per-frame inputs besides the render.
@@ -59,18 +86,71 @@ impl ErrorApplier {
             seed,
             materials: scene.obstacles.iter().map(|o| o.material).collect(),
             ground_material: scene.ground.material,
-            sun: Scene {
-                sun_patches: scene.sun_patches.clone(),
-                ..Scene::default()
-            },
+            sun: scene
+                .sun_patches
+                .iter()
+                .filter(|p| p.irradiance_w_m2 > 0.0)
+                .map(|p| {
+                    let (sn, cs) = p.yaw_deg.to_radians().sin_cos();
+                    SunRect {
+                        cx: p.center_m[0],
+                        cy: p.center_m[1],
+                        c: cs,
+                        s: sn,
+                        hx: 0.5 * p.size_m[0],
+                        hy: 0.5 * p.size_m[1],
+                        e: p.irradiance_w_m2,
+                    }
+                })
+                .collect(),
             material_field: BlobField::new(seed, SALT_MATERIAL, model.materials.blob_size_m),
             sun_field: BlobField::new(seed, SALT_SUN, model.sunlight.blob_size_m),
+            cos_grazing: model.grazing.max_angle_deg.to_radians().cos(),
         }
     }
 
-    /// Whether the projector view is needed.
+    /// Whether the renderer must produce the projector view.
     pub fn needs_projector(&self) -> bool {
-        self.model.shadows.enabled
+        self.model.shadows.enabled && self.model.shadows.method == ShadowMethod::ProjectorView
+    }
+
+    /// Marks, per pixel, whether the projector cannot light it (epipolar method, see
+    /// [`ShadowMethod::Epipolar`]); `mask` is resized to the image. All zero when shadows are
+    /// off or use the projector view.
+    pub fn shadow_mask(&self, render: &RenderOutput, ctx: &ErrorContext, mask: &mut Vec<u8>) {
+        let w = render.width as usize;
+        mask.resize(render.z_m.len(), 0);
+        let sh = &self.model.shadows;
+        if w == 0 || !sh.enabled || sh.method != ShadowMethod::Epipolar {
+            mask.fill(0);
+            return;
+        }
+        let inv_fb = 1.0 / (ctx.intrinsics.fx * ctx.baseline_m);
+        let right = sh.projector_side == ProjectorSide::Right;
+        mask.par_chunks_mut(w)
+            .zip(render.z_m.par_chunks(w))
+            .for_each(|(mrow, zrow)| {
+                let mut best = f64::NEG_INFINITY;
+                let mut visit = |u: usize| {
+                    let z = zrow[u] as f64;
+                    // Projector on the right: s = 1/z − u/(f·b), running max from the right.
+                    let col = if right { -(u as f64) } else { u as f64 } * inv_fb;
+                    if z > 0.0 {
+                        let s = 1.0 / z + col;
+                        let dz = sh.tolerance_m + sh.tolerance_rel * z;
+                        let tol = dz / (z * (z + dz));
+                        mrow[u] = u8::from(best > s + tol);
+                        best = best.max(s);
+                    } else {
+                        mrow[u] = 0;
+                    }
+                };
+                if right {
+                    (0..w).rev().for_each(&mut visit);
+                } else {
+                    (0..w).for_each(&mut visit);
+                }
+            });
     }
 
     /// Projector offset along optical x, metres.
@@ -92,8 +172,15 @@ impl ErrorApplier {
         }
     }
 
-    /// Writes the Kinect reading of `render` into `out_mm` (0 = no reading).
-    pub fn apply(&self, render: &RenderOutput, ctx: &ErrorContext, out_mm: &mut [u16]) {
+    /// Writes the Kinect reading of `render` into `out_mm` (0 = no reading). `shadow` is the
+    /// mask from [`ErrorApplier::shadow_mask`] for this render.
+    pub fn apply(
+        &self,
+        render: &RenderOutput,
+        ctx: &ErrorContext,
+        shadow: &[u8],
+        out_mm: &mut [u16],
+    ) {
         let w = render.width as usize;
         if w == 0 {
             return;
@@ -101,13 +188,21 @@ impl ErrorApplier {
         let rot = ctx.pose.rotation();
         out_mm.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
             for (u, px) in row.iter_mut().enumerate() {
-                *px = self.pixel(render, ctx, &rot, u, v);
+                *px = self.pixel(render, ctx, shadow, &rot, u, v);
             }
         });
     }
 
     #[inline]
-    fn pixel(&self, r: &RenderOutput, ctx: &ErrorContext, rot: &DMat3, u: usize, v: usize) -> u16 {
+    fn pixel(
+        &self,
+        r: &RenderOutput,
+        ctx: &ErrorContext,
+        shadow: &[u8],
+        rot: &DMat3,
+        u: usize,
+        v: usize,
+    ) -> u16 {
         let m = &self.model;
         let w = r.width as usize;
         let h = r.height as usize;
@@ -145,8 +240,10 @@ impl ErrorApplier {
             return 0;
         }
         let cos = (r.cos_incidence[sidx] as f64).clamp(0.0, 1.0);
-        let theta = cos.acos();
-        if m.grazing.enabled && theta > m.grazing.max_angle_deg.to_radians() {
+        if m.grazing.enabled && cos < self.cos_grazing {
+            return 0;
+        }
+        if shadow.get(sidx).is_some_and(|&s| s != 0) {
             return 0;
         }
         let k = &ctx.intrinsics;
@@ -169,7 +266,7 @@ impl ErrorApplier {
         }
         let mat = self.material(r.id[sidx]);
         let need_mat = m.materials.enabled && mat != Material::Diffuse;
-        let need_sun = m.sunlight.enabled && !self.sun.sun_patches.is_empty();
+        let need_sun = m.sunlight.enabled && !self.sun.is_empty();
         if need_mat || need_sun {
             let p_cam = DVec3::new(
                 z * (su as f64 - k.cx) / k.fx,
@@ -191,7 +288,7 @@ impl ErrorApplier {
                 }
             }
             if need_sun {
-                let e = self.sun.irradiance_at(p.x, p.y);
+                let e: f64 = self.sun.iter().map(|s| s.irradiance(p.x, p.y)).sum();
                 if e > 0.0 {
                     let s = &m.sunlight;
                     let snr = (s.half_loss_irradiance_w_m2 / e) * (s.reference_range_m / z).powi(2);
@@ -204,7 +301,7 @@ impl ErrorApplier {
         }
         let mut zq = z;
         if m.axial_noise.enabled {
-            let sigma = axial_sigma_m(&m.axial_noise, z, theta);
+            let sigma = axial_sigma_m(&m.axial_noise, z, cos.acos());
             let sigma_add = if m.quantisation.enabled {
                 let step = z * z / (m.quantisation.subpixel * k.fx * ctx.baseline_m);
                 (sigma * sigma - step * step / 12.0)

@@ -135,14 +135,36 @@ pub enum ProjectorSide {
     Left,
 }
 
-/// Projector shadows: a second view from the projector centre; a camera pixel whose surface
-/// point lies behind the projector's first surface (by more than `tolerance_m` +
-/// `tolerance_rel`·z) reads 0.
+/// How projector shadows are found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ShadowMethod {
+    /// From the camera depth image alone, one sweep per row (default). The projector is
+    /// offset purely along optical x, so the projector ray to the surface point seen at
+    /// column u runs along the same image row, at inverse depth 1/z' = 1/z + (u' − u)/(f·b)
+    /// in column u' (projector on the right). It is blocked iff some column u' on the
+    /// projector's side shows a surface at least that near, i.e. iff
+    /// max over u' of (1/z(u') − u'/(f·b)) exceeds 1/z(u) − u/(f·b) (plus the tolerance): a
+    /// running maximum, O(width) per row, no second render. Limits: occluders outside the
+    /// image (beyond its projector-side border) cast no shadow, and space hidden from the
+    /// camera behind an edge counts as solid (exact for solids standing on the ground).
+    #[default]
+    Epipolar,
+    /// Render (or ray-cast) a second depth view from the projector centre and compare each
+    /// surface point's depth with the projector's first surface along the row. Exact for
+    /// every occluder inside the projector's view; costs a second render.
+    ProjectorView,
+}
+
+/// Projector shadows: a camera pixel whose surface point the projector cannot light (an
+/// occluder nearer by more than `tolerance_m` + `tolerance_rel`·z) reads 0.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ShadowModel {
     /// Cast projector shadows.
     pub enabled: bool,
+    /// How shadows are found.
+    pub method: ShadowMethod,
     /// Side of the projector.
     pub projector_side: ProjectorSide,
     /// Absolute occlusion tolerance, metres.
@@ -155,6 +177,7 @@ impl Default for ShadowModel {
     fn default() -> Self {
         ShadowModel {
             enabled: true,
+            method: ShadowMethod::Epipolar,
             projector_side: ProjectorSide::Right,
             tolerance_m: 0.01,
             tolerance_rel: 0.01,
