@@ -147,6 +147,9 @@ pub struct DetectorConfig {
     pub a3_step_deg: f64,
     /// A view with fewer valid pixels than this fraction is `unknown`.
     pub min_valid_fraction: f64,
+    /// A view with fewer valid readings than this is `unknown` whatever its size (a handful
+    /// of pixels cannot certify a landing area).
+    pub min_valid_pixels: usize,
     /// A fit with a larger envelope RMS than this is not trusted (`unknown`), mm.
     pub max_fit_rms_mm: f64,
     /// Smallest obstacle that makes a view unsafe, m.
@@ -176,6 +179,7 @@ impl Default for DetectorConfig {
             a3_max_deg: 30.0,
             a3_step_deg: 2.0,
             min_valid_fraction: 0.25,
+            min_valid_pixels: 500,
             max_fit_rms_mm: 40.0,
             min_obstacle_m: 0.05,
             footprint_m: 0.62,

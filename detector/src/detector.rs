@@ -219,7 +219,7 @@ impl Detector {
             let radius = 0.5 * (cfg.footprint_m + cfg.footprint_margin_m);
             r.landing_point = self.landing.finish(frame, radius);
         }
-        let (verdict, reason) = if r.valid_fraction < cfg.min_valid_fraction {
+        let (verdict, reason) = if r.valid_fraction < cfg.min_valid_fraction || counts.valid < cfg.min_valid_pixels {
             (Verdict::Unknown, Reason::TooFewReadings)
         } else if !classified {
             (Verdict::Unknown, Reason::FitFailed)

@@ -10,10 +10,11 @@
 use crate::frame::Intrinsics;
 use crate::mask::{GROUND, OBSTACLE, UNKNOWN};
 
-/// Surfaces within this height of the ground plane are labelled ground (2 cm: below what
-/// any threshold that tolerates Kinect noise at 2 m can separate, and no hazard to landing
-/// gear).
-pub const LABEL_TOL_M: f64 = 0.02;
+/// Surfaces within this height of the ground plane are labelled ground: 3 cm, the default
+/// T₀ — at 2 m the lowest 3 cm of an object's flank lie within the Kinect's noise and
+/// disparity steps of the ground (σ ≈ 6 mm, 11.5 mm steps) and no threshold that keeps the
+/// ground clean can separate them. A 5 cm object keeps its upper 2 cm labelled obstacle.
+pub const LABEL_TOL_M: f64 = 0.03;
 
 /// Camera position and orientation in the world (ENU, z up).
 #[derive(Debug, Clone, Copy, PartialEq)]
