@@ -17,6 +17,8 @@ struct Cli {
 enum Command {
     /// Fly a scenario and check its expectations.
     Run(cli::run::RunArgs),
+    /// Fly a scenario to a moment and write the depth camera's frame.
+    Render(cli::render::RenderArgs),
 }
 
 fn main() -> ExitCode {
@@ -34,6 +36,7 @@ fn main() -> ExitCode {
     };
     let result: anyhow::Result<cli::Verdict> = match &cli.command {
         Command::Run(args) => cli::run::run(args),
+        Command::Render(args) => cli::render::run(args),
     };
     match result {
         Ok(v) => v.exit_code(),

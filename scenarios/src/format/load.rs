@@ -157,16 +157,10 @@ fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), Scenar
             "expected a finite angle in degrees",
         ));
     }
-    v.airframe
-        .validate()
-        .map_err(|e| prefixed_error(path, source, "vehicle.airframe", &e))?;
-    v.battery
-        .validate()
-        .map_err(|e| prefixed_error(path, source, "vehicle.battery", &e))?;
-    file.world
-        .wind
-        .validate()
-        .map_err(|e| prefixed_error(path, source, "world.wind", &e))?;
+    let param_error = |e: sim::plant::ParamError| ScenarioError::invalid(path, source, &e.field, e.message);
+    v.airframe.validate("vehicle.airframe").map_err(param_error)?;
+    v.battery.validate("vehicle.battery").map_err(param_error)?;
+    file.world.wind.validate("world.wind").map_err(param_error)?;
     let scene = file.world.scene();
     scene
         .validate()
@@ -175,6 +169,11 @@ fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), Scenar
         .flight_config()
         .validate()
         .map_err(|e| prefixed_error(path, source, "sensors", &e))?;
+    if let Some(camera) = &file.sensors.depth_camera {
+        camera
+            .validate()
+            .map_err(|e| prefixed_error(path, source, "sensors.depth_camera", &e))?;
+    }
     validate_mission(path, source, &file.mission)?;
     let x = &file.expect;
     if !positive_finite(x.time_limit_s) {

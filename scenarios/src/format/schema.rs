@@ -113,6 +113,9 @@ pub struct Sensors {
     /// `[sensors.rangefinder]`.
     #[serde(default)]
     pub rangefinder: sim::sensors::RangefinderConfig,
+    /// `[sensors.depth_camera]`: the downward Kinect v1; absent = no camera on board.
+    #[serde(default)]
+    pub depth_camera: Option<sim::kinect::KinectConfig>,
 }
 
 impl Sensors {

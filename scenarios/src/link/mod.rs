@@ -8,7 +8,7 @@
 
 pub mod tlog;
 
-use mavlink::ardupilotmega::MavMessage;
+use mavlink::dialects::ardupilotmega::MavMessage;
 use mavlink::{MavHeader, MavlinkVersion};
 
 /// The system and component ids the autopilot uses (ArduCopter's defaults).
@@ -63,7 +63,7 @@ impl Sender {
     /// The header the next packet will carry.
     fn next_header(&mut self) -> MavHeader {
         let header = MavHeader {
-            system_id: self.system_id,
+            system_id: u32::from(self.system_id),
             component_id: self.component_id,
             sequence: self.sequence,
         };
@@ -102,7 +102,7 @@ impl Sender {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use mavlink::ardupilotmega::{MavCmd, COMMAND_LONG_DATA};
+    use mavlink::dialects::ardupilotmega::{MavCmd, COMMAND_LONG_DATA};
 
     #[test]
     fn a_command_survives_the_codec_and_headers_count_up() {

@@ -34,23 +34,27 @@ fn check(name: &str, passed: bool, value: Option<f64>, limit: Option<f64>, detai
     }
 }
 
-/// RMS horizontal and vertical error of the samples inside the hover windows, if any.
+/// RMS horizontal and vertical error between the true position and the autopilot's position
+/// target, over the samples inside the hover windows (samples without a target are skipped).
 pub fn hover_rms(samples: &[TrajectorySample], windows: &[HoverWindow]) -> Option<(f64, f64)> {
-    let (mut n, mut h2, mut v2) = (0usize, 0.0, 0.0);
+    let (mut nh, mut nv, mut h2, mut v2) = (0usize, 0usize, 0.0, 0.0);
     for w in windows {
         for s in samples
             .iter()
             .filter(|s| s.time_s >= w.start_s && s.time_s < w.end_s)
         {
-            let dx = s.position_m[0] - w.target_m[0];
-            let dy = s.position_m[1] - w.target_m[1];
-            let dz = s.position_m[2] - w.target_m[2];
-            h2 += dx * dx + dy * dy;
-            v2 += dz * dz;
-            n += 1;
+            let d = [0, 1, 2].map(|i| s.position_m[i] - s.target_m[i]);
+            if d[0].is_finite() && d[1].is_finite() {
+                h2 += d[0] * d[0] + d[1] * d[1];
+                nh += 1;
+            }
+            if d[2].is_finite() {
+                v2 += d[2] * d[2];
+                nv += 1;
+            }
         }
     }
-    (n > 0).then(|| ((h2 / n as f64).sqrt(), (v2 / n as f64).sqrt()))
+    (nh > 0 && nv > 0).then(|| ((h2 / nh as f64).sqrt(), (v2 / nv as f64).sqrt()))
 }
 
 /// Evaluates every check `expect` asks for, in a fixed order.
@@ -190,6 +194,7 @@ mod tests {
             mode: 5,
             armed: true,
             battery_v: 12.0,
+            target_m: [0.0, 0.0, 2.0],
         }
     }
 
@@ -199,7 +204,6 @@ mod tests {
         let w = [HoverWindow {
             start_s: 1.0,
             end_s: 3.0,
-            target_m: [0.0, 0.0, 2.0],
         }];
         let (h, v) = hover_rms(&samples, &w).unwrap();
         assert!((h - 0.3).abs() < 1e-12);

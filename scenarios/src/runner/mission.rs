@@ -3,7 +3,7 @@
 //! what the vehicle reports (its heartbeat, acknowledgements and position).
 
 use crate::format::schema::{FlightModeName, MissionStep};
-use mavlink::ardupilotmega::{
+use mavlink::dialects::ardupilotmega::{
     MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask,
     COMMAND_LONG_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
@@ -23,6 +23,8 @@ pub struct VehicleView {
     pub speed_mps: f64,
     /// The autopilot reports the vehicle on the ground.
     pub landed: bool,
+    /// At least one HEARTBEAT has arrived.
+    pub heartbeat_seen: bool,
 }
 
 /// Where the script is.
@@ -51,10 +53,19 @@ enum Phase {
     AwaitAck { command: MavCmd, sent_s: f64 },
     /// Waiting for the vehicle to reach the step's goal.
     AwaitGoal { since_s: f64 },
+    /// A command was refused while the vehicle was still getting ready: start the step
+    /// again at `until_s`.
+    Backoff { until_s: f64 },
 }
 
 /// How long to wait for an acknowledgement before the step fails.
 const ACK_TIMEOUT_S: f64 = 3.0;
+/// How long the `arm` step keeps retrying while the vehicle is not ready yet (estimator
+/// converging, no position fix, pre-arm checks failing), as a ground-station script waits
+/// for a vehicle to become armable.
+const ARM_READY_TIMEOUT_S: f64 = 30.0;
+/// Pause between retries of a refused command.
+const RETRY_PAUSE_S: f64 = 1.0;
 /// How long an accepted arm command may take to show in the heartbeat (sent at 1 Hz).
 const ARM_TIMEOUT_S: f64 = 3.0;
 
@@ -72,6 +83,8 @@ pub struct MissionScript {
     target_system: u8,
     /// Whether the arm command of the current `arm` step has gone out.
     arm_sent: bool,
+    /// When the current step started, seconds (None until it does).
+    step_started_s: Option<f64>,
 }
 
 /// A hover step's time window and where the vehicle was meant to be.
@@ -81,8 +94,6 @@ pub struct HoverWindow {
     pub start_s: f64,
     /// End, seconds (open while the step runs).
     pub end_s: f64,
-    /// Target position, world metres.
-    pub target_m: [f64; 3],
 }
 
 impl MissionScript {
@@ -103,6 +114,7 @@ impl MissionScript {
             hover_windows: Vec::new(),
             target_system,
             arm_sent: false,
+            step_started_s: None,
         }
     }
 
@@ -131,8 +143,16 @@ impl MissionScript {
         if let (Phase::AwaitAck { command, .. }, MavMessage::COMMAND_ACK(ack)) = (self.phase, msg)
         {
             if ack.command == command {
+                let started = self.step_started_s.unwrap_or(now_s);
+                let retryable = matches!(self.steps[self.index], MissionStep::Arm { .. })
+                    && now_s - started < ARM_READY_TIMEOUT_S;
                 if ack.result == MavResult::MAV_RESULT_ACCEPTED {
                     self.phase = Phase::AwaitGoal { since_s: now_s };
+                } else if retryable {
+                    self.arm_sent = false;
+                    self.phase = Phase::Backoff {
+                        until_s: now_s + RETRY_PAUSE_S,
+                    };
                 } else {
                     self.fail(now_s, format!("{command:?} refused: {:?}", ack.result));
                 }
@@ -155,6 +175,7 @@ impl MissionScript {
         self.index += 1;
         self.phase = Phase::Start;
         self.arm_sent = false;
+        self.step_started_s = None;
         self.state = if self.index < self.steps.len() {
             MissionState::Running { index: self.index }
         } else {
@@ -229,6 +250,17 @@ impl MissionScript {
             return;
         };
         let now = v.time_s;
+        if !v.heartbeat_seen {
+            // Nothing is commanded before the vehicle has been heard from.
+            return;
+        }
+        self.step_started_s.get_or_insert(now);
+        if let Phase::Backoff { until_s } = self.phase {
+            if now >= until_s {
+                self.phase = Phase::Start;
+            }
+            return;
+        }
         if let Phase::AwaitAck { command, sent_s } = self.phase {
             if now - sent_s > ACK_TIMEOUT_S {
                 self.fail(now, format!("no acknowledgement of {command:?}"));
@@ -238,7 +270,9 @@ impl MissionScript {
         let step = self.steps[self.index].clone();
         match (step, self.phase) {
             (MissionStep::Arm { mode }, Phase::Start) => {
-                self.log.push((now, format!("arm in {mode:?}")));
+                if !self.arm_sent && self.step_started_s == Some(now) {
+                    self.log.push((now, format!("arm in {mode:?}")));
+                }
                 if v.mode != mode.custom_mode() {
                     // Mode first; the arm command follows once the mode is reported.
                     self.set_mode(mode, now);
@@ -276,8 +310,8 @@ impl MissionScript {
                 },
                 Phase::AwaitGoal { since_s },
             ) => {
-                // ArduCopter reports takeoff complete within 10 % of the target altitude.
-                if v.position_m[2] >= 0.9 * altitude_m {
+                // Done within 5 % (at least 10 cm) of the target, as takeoff scripts wait.
+                if v.position_m[2] >= altitude_m - (0.05 * altitude_m).max(0.1) {
                     self.next_step(now);
                 } else if now - since_s > timeout_s {
                     self.fail(now, format!("altitude {altitude_m} m not reached"));
@@ -313,7 +347,6 @@ impl MissionScript {
                 self.hover_windows.push(HoverWindow {
                     start_s: now,
                     end_s: f64::INFINITY,
-                    target_m: v.position_m,
                 });
                 if v.mode != mode.custom_mode() {
                     self.set_mode(mode, now);
@@ -346,7 +379,7 @@ impl MissionScript {
                     self.next_step(now);
                 }
             }
-            (_, Phase::AwaitAck { .. }) => {}
+            (_, Phase::AwaitAck { .. } | Phase::Backoff { .. }) => {}
         }
     }
 }

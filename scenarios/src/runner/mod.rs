@@ -23,7 +23,7 @@ use crate::link::{
 use crate::report::{Event, RunResult, TouchdownReport};
 use autopilot_shim::hal::{PositionFix as ApFix, SensorInput};
 use autopilot_shim::Autopilot;
-use mavlink::ardupilotmega::{MavMessage, MavModeFlag};
+use mavlink::dialects::ardupilotmega::{MavMessage, MavModeFlag};
 use mission::{MissionScript, MissionState, VehicleView};
 use sim::plant::Plant;
 use sim::sensors::{SensorSample, SensorSuite};
@@ -235,6 +235,7 @@ impl Runner {
             MavMessage::HEARTBEAT(hb) => {
                 self.view.armed = hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
                 self.view.mode = hb.custom_mode;
+                self.view.heartbeat_seen = true;
             }
             MavMessage::STATUSTEXT(st) => {
                 let text = String::from_utf8_lossy(st.text.as_ref())
@@ -253,9 +254,10 @@ impl Runner {
         let input = to_autopilot_input(&sample);
         let status = self.autopilot.status();
         self.view.time_s = self.plant.time_s();
-        self.view.position_m = status.estimate.position_m;
-        self.view.speed_mps = status.estimate.velocity_mps.iter().map(|v| v * v).sum::<f64>().sqrt();
-        self.view.landed = status.landed;
+        let home_z = status.home.map_or(0.0, |h| h.z);
+        self.view.position_m = [status.position.x, status.position.y, status.position.z - home_z];
+        self.view.speed_mps = status.velocity.length();
+        self.view.landed = status.landed_state == autopilot_shim::LandedState::OnGround;
         self.mission.update(&self.view);
         let outbox = self.mission.take_outbox();
         self.exchange(outbox)?;
@@ -269,14 +271,20 @@ impl Runner {
     fn record(&mut self) {
         let truth = self.plant.truth();
         let battery = self.plant.battery();
+        // Mode and arming straight from the autopilot, not from the 1 Hz heartbeat, so that
+        // timings such as touchdown-to-disarm are exact.
+        let status = self.autopilot.status();
         self.samples.push(TrajectorySample {
             time_s: self.plant.time_s(),
             position_m: truth.position_m.to_array(),
             velocity_mps: truth.velocity_mps.to_array(),
             attitude_deg: attitude_deg(truth.attitude),
-            mode: self.view.mode,
-            armed: self.view.armed,
+            mode: status.mode.custom_mode(),
+            armed: status.armed,
             battery_v: battery.voltage_v,
+            target_m: status
+                .target_position
+                .map_or([f64::NAN; 3], |t| t.to_array()),
         });
     }
 
@@ -300,7 +308,7 @@ impl Runner {
 
     fn end_condition(&self) -> Option<(Outcome, String)> {
         if let Some(crash) = self.plant.crash() {
-            return Some((Outcome::Crashed, format!("crash: {crash}")));
+            return Some((Outcome::Crashed, describe_crash(crash, self.plant.scene())));
         }
         match self.mission.state() {
             MissionState::Failed { reason } => {
@@ -373,7 +381,7 @@ impl Runner {
                 .map(|s| s.time_s - t.time_s)
         });
         let sim_time_s = self.plant.time_s();
-        let crash = self.plant.crash().map(|c| c.to_string());
+        let crash = self.plant.crash().map(|c| describe_crash(c, &scene));
         let checks = checks::evaluate(
             &self.expect,
             &checks::Observed {
@@ -435,6 +443,26 @@ pub fn surface_name(scene: &sim::scene::Scene, id: u16) -> String {
             _ => format!("object {other}"),
         },
     }
+}
+
+/// A crash in words: what happened, where and against what.
+pub fn describe_crash(crash: &sim::plant::Crash, scene: &sim::scene::Scene) -> String {
+    use sim::plant::CrashReason;
+    let what = match &crash.reason {
+        CrashReason::HardImpact { vertical_speed_mps } => {
+            format!("impact at {vertical_speed_mps:.2} m/s (limit 3 m/s)")
+        }
+        CrashReason::Tilt { tilt_deg } => format!("tilted {tilt_deg:.0}° on contact (limit 60°)"),
+        CrashReason::BodyContact { part } => format!("{part:?} touched"),
+    };
+    format!(
+        "{what} on {} at t={:.2} s, ({:.2}, {:.2}, {:.2}) m",
+        surface_name(scene, crash.object),
+        crash.time_s,
+        crash.position_m[0],
+        crash.position_m[1],
+        crash.position_m[2]
+    )
 }
 
 /// Loads nothing, runs `scenario` to the end with `options`.

@@ -24,11 +24,13 @@ pub struct TrajectorySample {
     pub armed: bool,
     /// Battery voltage under load, volts.
     pub battery_v: f64,
+    /// The position the autopilot was steering to, world metres (NaN where it had none).
+    pub target_m: [f64; 3],
 }
 
 /// The CSV header matching [`TrajectorySample::csv_row`].
 pub const CSV_HEADER: &str =
-    "time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_deg,pitch_deg,yaw_deg,mode,armed,battery_v";
+    "time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_deg,pitch_deg,yaw_deg,mode,armed,battery_v,target_x_m,target_y_m,target_z_m";
 
 impl TrajectorySample {
     /// The sample as one CSV line (no newline).
@@ -37,7 +39,7 @@ impl TrajectorySample {
         let v = self.velocity_mps;
         let a = self.attitude_deg;
         format!(
-            "{:.4},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{},{},{:.4}",
+            "{:.4},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{},{},{:.4},{:.5},{:.5},{:.5}",
             self.time_s,
             p[0],
             p[1],
@@ -50,7 +52,10 @@ impl TrajectorySample {
             a[2],
             self.mode,
             u8::from(self.armed),
-            self.battery_v
+            self.battery_v,
+            self.target_m[0],
+            self.target_m[1],
+            self.target_m[2]
         )
     }
 
@@ -68,6 +73,9 @@ impl TrajectorySample {
         h.update(self.mode.to_le_bytes());
         h.update([u8::from(self.armed)]);
         h.update(self.battery_v.to_le_bytes());
+        for x in self.target_m {
+            h.update(x.to_le_bytes());
+        }
     }
 }
 
@@ -94,6 +102,7 @@ mod tests {
             mode: 4,
             armed: true,
             battery_v: 12.0,
+            target_m: [f64::NAN; 3],
         }
     }
 
