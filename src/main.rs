@@ -19,6 +19,8 @@ enum Command {
     Run(cli::run::RunArgs),
     /// Fly a scenario to a moment and write the depth camera's frame.
     Render(cli::render::RenderArgs),
+    /// Run a ground-plane / landing-zone detector on a 16-bit depth PNG.
+    Detect(cli::detect::DetectArgs),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +39,7 @@ fn main() -> ExitCode {
     let result: anyhow::Result<cli::Verdict> = match &cli.command {
         Command::Run(args) => cli::run::run(args),
         Command::Render(args) => cli::render::run(args),
+        Command::Detect(args) => cli::detect::run(args),
     };
     match result {
         Ok(v) => v.exit_code(),

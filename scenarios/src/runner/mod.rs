@@ -13,29 +13,24 @@
 pub mod checks;
 pub mod mission;
 pub mod trajectory;
+pub mod vehicle;
 
 use crate::format::schema::Outcome;
-use crate::format::{plant_config, Scenario};
+use crate::format::Scenario;
 use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
 use crate::link::{
     LinkError, Sender, GCS_COMPONENT_ID, GCS_SYSTEM_ID, VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID,
 };
 use crate::report::{Event, RunResult, TouchdownReport};
-use autopilot_shim::hal::{PositionFix as ApFix, SensorInput};
 use autopilot_shim::Autopilot;
 use mavlink::dialects::ardupilotmega::{MavMessage, MavModeFlag};
 use mission::{MissionScript, MissionState, VehicleView};
 use sim::plant::Plant;
-use sim::sensors::{SensorSample, SensorSuite};
 use std::path::PathBuf;
 use trajectory::{TrajectorySample, SAMPLE_HZ};
 
-/// Physics steps per second.
-pub const PHYSICS_HZ: u32 = 1200;
-/// Autopilot loop rate.
-pub const CONTROL_HZ: u32 = 400;
-/// Physics steps per control loop.
-const STEPS_PER_CONTROL: u64 = (PHYSICS_HZ / CONTROL_HZ) as u64;
+pub use vehicle::{VehicleSim, CONTROL_HZ, PHYSICS_HZ};
+
 /// Physics steps per trajectory sample.
 const STEPS_PER_SAMPLE: u64 = (PHYSICS_HZ / SAMPLE_HZ) as u64;
 
@@ -82,22 +77,24 @@ pub struct RunOutput {
     pub samples: Vec<TrajectorySample>,
 }
 
-/// A run in progress.
-pub struct Runner {
-    name: String,
-    seed: u64,
-    expect: crate::format::Expect,
-    plant: Plant,
-    sensors: SensorSuite,
-    autopilot: Autopilot,
+/// The clients of the vehicle inside a run: the mission script and its in-process link.
+struct Clients {
     mission: MissionScript,
     gcs: Sender,
     vehicle: Sender,
     tlog: Option<TlogWriter>,
     view: VehicleView,
-    actuators: [f64; 4],
-    samples: Vec<TrajectorySample>,
     events: Vec<Event>,
+}
+
+/// A run in progress.
+pub struct Runner {
+    name: String,
+    seed: u64,
+    expect: crate::format::Expect,
+    sim: VehicleSim,
+    clients: Clients,
+    samples: Vec<TrajectorySample>,
     time_limit_ticks: u64,
     /// Set when the run has ended, with the reason.
     ended: Option<(Outcome, String)>,
@@ -108,28 +105,8 @@ impl std::fmt::Debug for Runner {
         f.debug_struct("Runner")
             .field("scenario", &self.name)
             .field("seed", &self.seed)
-            .field("tick", &self.plant.tick())
+            .field("tick", &self.sim.plant().tick())
             .finish_non_exhaustive()
-    }
-}
-
-/// Copies the plant's sensor sample into the autopilot's input (the HIL boundary).
-fn to_autopilot_input(s: &SensorSample) -> SensorInput {
-    let us = |t: f64| (t.max(0.0) * 1e6).round() as u64;
-    SensorInput {
-        time_us: us(s.time_s),
-        gyro_rps: s.imu.gyro_rps.to_array(),
-        accel_mps2: s.imu.accel_mps2.to_array(),
-        baro_altitude_m: s.baro.as_ref().map(|b| b.altitude_m),
-        position_fix: s.position_fix.as_ref().map(|f| ApFix {
-            position_m: f.position_m.to_array(),
-            velocity_mps: f.velocity_mps.to_array(),
-            measured_at_us: us(f.measured_at_s),
-        }),
-        rangefinder_m: s.rangefinder,
-        battery_voltage_v: s.battery.voltage_v,
-        battery_current_a: s.battery.current_a,
-        battery_consumed_mah: s.battery.consumed_mah,
     }
 }
 
@@ -142,18 +119,64 @@ pub fn attitude_deg(q: glam::DQuat) -> [f64; 3] {
     [roll.to_degrees(), -pitch.to_degrees(), yaw.to_degrees()]
 }
 
+impl Clients {
+    fn event(&mut self, time_s: f64, text: String) {
+        self.events.push(Event { time_s, text });
+    }
+
+    /// One control tick of the clients: update the mission script from what the vehicle
+    /// reports, carry its messages to the autopilot and everything the autopilot says back.
+    fn control_tick(&mut self, autopilot: &mut Autopilot, now: f64) -> Result<(), RunError> {
+        let status = autopilot.status();
+        self.view.time_s = now;
+        let home_z = status.home.map_or(0.0, |h| h.z);
+        self.view.position_m = [status.position.x, status.position.y, status.position.z - home_z];
+        self.view.speed_mps = status.velocity.length();
+        self.view.landed = status.landed_state == autopilot_shim::LandedState::OnGround;
+        self.mission.update(&self.view);
+        let stamp = sim_time_to_tlog_us(now);
+        for msg in self.mission.take_outbox() {
+            let (header, decoded) = self.gcs.transfer(&msg, stamp, self.tlog.as_mut())?;
+            for reply in autopilot.handle_message(&header, &decoded) {
+                self.deliver(&reply, stamp, now)?;
+            }
+        }
+        for msg in autopilot.take_outgoing() {
+            self.deliver(&msg, stamp, now)?;
+        }
+        for (t, text) in self.mission.take_log() {
+            self.event(t, text);
+        }
+        Ok(())
+    }
+
+    fn deliver(&mut self, msg: &MavMessage, stamp: u64, now: f64) -> Result<(), RunError> {
+        let (_, decoded) = self.vehicle.transfer(msg, stamp, self.tlog.as_mut())?;
+        match &decoded {
+            MavMessage::HEARTBEAT(hb) => {
+                self.view.armed = hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+                self.view.mode = hb.custom_mode;
+                self.view.heartbeat_seen = true;
+            }
+            MavMessage::STATUSTEXT(st) => {
+                let text = String::from_utf8_lossy(st.text.as_ref())
+                    .trim_end_matches('\0')
+                    .to_string();
+                self.event(now, format!("autopilot: {text}"));
+            }
+            _ => {}
+        }
+        self.mission.on_message(&decoded, now);
+        Ok(())
+    }
+}
+
 impl Runner {
     /// Builds the world, the vehicle and the clients of `scenario`.
     pub fn new(scenario: &Scenario, options: &RunOptions) -> Result<Runner, RunError> {
         let file = &scenario.file;
         let seed = options.seed.unwrap_or(file.seed);
-        let scene = file.world.scene();
-        let plant = Plant::new(&scene, &plant_config(file), seed)
-            .map_err(|e| RunError::Plant(e.to_string()))?;
-        let sensors = SensorSuite::new(&file.sensors.flight_config(), seed)
-            .map_err(|e| RunError::Sensors(e.to_string()))?;
-        let autopilot = Autopilot::new(scenario.params.clone())
-            .map_err(|e| RunError::Autopilot(e.to_string()))?;
+        let sim = VehicleSim::new(scenario, seed)?;
         let tlog = match &options.tlog {
             Some(path) => Some(TlogWriter::create(path).map_err(|source| RunError::Tlog {
                 path: path.clone(),
@@ -166,19 +189,18 @@ impl Runner {
             name: scenario.name.clone(),
             seed,
             expect: file.expect.clone(),
-            plant,
-            sensors,
-            autopilot,
-            mission: MissionScript::new(file.mission.clone(), VEHICLE_SYSTEM_ID),
-            gcs: Sender::new(GCS_SYSTEM_ID, GCS_COMPONENT_ID),
-            vehicle: Sender::new(VEHICLE_SYSTEM_ID, VEHICLE_COMPONENT_ID),
-            tlog,
-            view: VehicleView::default(),
-            actuators: [0.0; 4],
+            sim,
+            clients: Clients {
+                mission: MissionScript::new(file.mission.clone(), VEHICLE_SYSTEM_ID),
+                gcs: Sender::new(GCS_SYSTEM_ID, GCS_COMPONENT_ID),
+                vehicle: Sender::new(VEHICLE_SYSTEM_ID, VEHICLE_COMPONENT_ID),
+                tlog,
+                view: VehicleView::default(),
+                events: Vec::new(),
+            },
             samples: Vec::with_capacity(
                 (file.expect.time_limit_s * f64::from(SAMPLE_HZ)).min(1e6) as usize + 1,
             ),
-            events: Vec::new(),
             time_limit_ticks,
             ended: None,
         })
@@ -186,17 +208,17 @@ impl Runner {
 
     /// The plant (truth, scene, touchdowns).
     pub fn plant(&self) -> &Plant {
-        &self.plant
+        self.sim.plant()
     }
 
     /// The autopilot.
     pub fn autopilot(&self) -> &Autopilot {
-        &self.autopilot
+        self.sim.autopilot()
     }
 
     /// Simulated time, seconds.
     pub fn time_s(&self) -> f64 {
-        self.plant.time_s()
+        self.sim.time_s()
     }
 
     /// How the run ended, once it has.
@@ -204,78 +226,15 @@ impl Runner {
         self.ended.as_ref()
     }
 
-    fn event(&mut self, text: String) {
-        self.events.push(Event {
-            time_s: self.plant.time_s(),
-            text,
-        });
-    }
-
-    /// Carries vehicle-bound messages through the link and the replies back.
-    fn exchange(&mut self, to_vehicle: Vec<MavMessage>) -> Result<(), RunError> {
-        let now = self.plant.time_s();
-        let stamp = sim_time_to_tlog_us(now);
-        for msg in to_vehicle {
-            let (header, decoded) = self.gcs.transfer(&msg, stamp, self.tlog.as_mut())?;
-            let replies = self.autopilot.handle_message(&header, &decoded);
-            for reply in replies {
-                self.deliver_to_clients(&reply, stamp)?;
-            }
-        }
-        for msg in self.autopilot.take_outgoing() {
-            self.deliver_to_clients(&msg, stamp)?;
-        }
-        Ok(())
-    }
-
-    fn deliver_to_clients(&mut self, msg: &MavMessage, stamp: u64) -> Result<(), RunError> {
-        let (_, decoded) = self.vehicle.transfer(msg, stamp, self.tlog.as_mut())?;
-        let now = self.plant.time_s();
-        match &decoded {
-            MavMessage::HEARTBEAT(hb) => {
-                self.view.armed = hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
-                self.view.mode = hb.custom_mode;
-                self.view.heartbeat_seen = true;
-            }
-            MavMessage::STATUSTEXT(st) => {
-                let text = String::from_utf8_lossy(st.text.as_ref())
-                    .trim_end_matches('\0')
-                    .to_string();
-                self.event(format!("autopilot: {text}"));
-            }
-            _ => {}
-        }
-        self.mission.on_message(&decoded, now);
-        Ok(())
-    }
-
-    fn control_tick(&mut self) -> Result<(), RunError> {
-        let sample = self.sensors.sample(&self.plant);
-        let input = to_autopilot_input(&sample);
-        let status = self.autopilot.status();
-        self.view.time_s = self.plant.time_s();
-        let home_z = status.home.map_or(0.0, |h| h.z);
-        self.view.position_m = [status.position.x, status.position.y, status.position.z - home_z];
-        self.view.speed_mps = status.velocity.length();
-        self.view.landed = status.landed_state == autopilot_shim::LandedState::OnGround;
-        self.mission.update(&self.view);
-        let outbox = self.mission.take_outbox();
-        self.exchange(outbox)?;
-        for (t, text) in self.mission.take_log() {
-            self.events.push(Event { time_s: t, text });
-        }
-        self.actuators = self.autopilot.update(&input);
-        Ok(())
-    }
-
     fn record(&mut self) {
-        let truth = self.plant.truth();
-        let battery = self.plant.battery();
+        let plant = self.sim.plant();
+        let truth = plant.truth();
+        let battery = plant.battery();
         // Mode and arming straight from the autopilot, not from the 1 Hz heartbeat, so that
         // timings such as touchdown-to-disarm are exact.
-        let status = self.autopilot.status();
+        let status = self.sim.autopilot().status();
         self.samples.push(TrajectorySample {
-            time_s: self.plant.time_s(),
+            time_s: plant.time_s(),
             position_m: truth.position_m.to_array(),
             velocity_mps: truth.velocity_mps.to_array(),
             attitude_deg: attitude_deg(truth.attitude),
@@ -294,28 +253,27 @@ impl Runner {
         if self.ended.is_some() {
             return Ok(());
         }
-        let tick = self.plant.tick();
-        if tick % STEPS_PER_CONTROL == 0 {
-            self.control_tick()?;
-        }
-        if tick % STEPS_PER_SAMPLE == 0 {
+        if self.sim.plant().tick() % STEPS_PER_SAMPLE == 0 {
             self.record();
         }
-        self.plant.step(self.actuators);
+        let clients = &mut self.clients;
+        self.sim
+            .step(|autopilot, now| clients.control_tick(autopilot, now))?;
         self.ended = self.end_condition();
         Ok(())
     }
 
     fn end_condition(&self) -> Option<(Outcome, String)> {
-        if let Some(crash) = self.plant.crash() {
-            return Some((Outcome::Crashed, describe_crash(crash, self.plant.scene())));
+        let plant = self.sim.plant();
+        if let Some(crash) = plant.crash() {
+            return Some((Outcome::Crashed, describe_crash(crash, plant.scene())));
         }
-        match self.mission.state() {
+        match self.clients.mission.state() {
             MissionState::Failed { reason } => {
                 return Some((Outcome::Aborted, reason.clone()));
             }
             MissionState::Done => {
-                let landed = !self.view.armed && self.flight_touchdown().is_some();
+                let landed = !self.sim.autopilot().armed() && self.flight_touchdown().is_some();
                 return Some(if landed {
                     (Outcome::Landed, "landed and disarmed".to_string())
                 } else {
@@ -324,7 +282,7 @@ impl Runner {
             }
             MissionState::Running { .. } => {}
         }
-        if self.plant.tick() >= self.time_limit_ticks {
+        if plant.tick() >= self.time_limit_ticks {
             return Some((Outcome::Timeout, "time limit reached".to_string()));
         }
         None
@@ -341,7 +299,8 @@ impl Runner {
             .rev()
             .find(|s| s.position_m[2] > start_z + AIRBORNE_HEIGHT_M)?
             .time_s;
-        self.plant
+        self.sim
+            .plant()
             .touchdowns()
             .iter()
             .find(|t| t.time_s >= last_airborne)
@@ -364,7 +323,7 @@ impl Runner {
             .ended
             .clone()
             .unwrap_or((Outcome::Timeout, "stopped".to_string()));
-        let scene = self.plant.scene().clone();
+        let scene = self.sim.plant().scene().clone();
         let touchdown = self.flight_touchdown().map(|t| TouchdownReport {
             time_s: t.time_s,
             position_m: t.position_m,
@@ -380,8 +339,8 @@ impl Runner {
                 .find(|s| s.time_s >= t.time_s && !s.armed)
                 .map(|s| s.time_s - t.time_s)
         });
-        let sim_time_s = self.plant.time_s();
-        let crash = self.plant.crash().map(|c| describe_crash(c, &scene));
+        let sim_time_s = self.sim.time_s();
+        let crash = self.sim.plant().crash().map(|c| describe_crash(c, &scene));
         let checks = checks::evaluate(
             &self.expect,
             &checks::Observed {
@@ -391,10 +350,10 @@ impl Runner {
                 touchdown: touchdown.as_ref(),
                 disarm_delay_s,
                 samples: &self.samples,
-                hover_windows: self.mission.hover_windows(),
+                hover_windows: self.clients.mission.hover_windows(),
             },
         );
-        if let Some(log) = self.tlog.take() {
+        if let Some(log) = self.clients.tlog.take() {
             let path = log.path().to_path_buf();
             log.finish()
                 .map_err(|source| RunError::Tlog { path, source })?;
@@ -417,8 +376,9 @@ impl Runner {
                 f64::INFINITY
             },
             trajectory_sha256: trajectory::trajectory_sha256(&self.samples),
-            mavlink_packets: self.gcs.packets_sent() + self.vehicle.packets_sent(),
-            events: std::mem::take(&mut self.events),
+            mavlink_packets: self.clients.gcs.packets_sent()
+                + self.clients.vehicle.packets_sent(),
+            events: std::mem::take(&mut self.clients.events),
             landsim_version: env!("CARGO_PKG_VERSION").to_string(),
         };
         Ok(RunOutput {

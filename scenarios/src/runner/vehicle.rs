@@ -1,0 +1,109 @@
+//! The simulated vehicle on its own: plant, flight sensors and autopilot in lockstep, with no
+//! client attached. The scenario runner, `landsim serve` and the benchmarks all drive this
+//! one loop, so they fly the same physics and the same firmware.
+
+use super::RunError;
+use crate::format::{plant_config, Scenario};
+use autopilot_shim::hal::{PositionFix as ApFix, SensorInput};
+use autopilot_shim::Autopilot;
+use sim::plant::Plant;
+use sim::sensors::{SensorSample, SensorSuite};
+
+/// Physics steps per second.
+pub const PHYSICS_HZ: u32 = 1200;
+/// Autopilot loop rate.
+pub const CONTROL_HZ: u32 = 400;
+/// Physics steps per control loop.
+pub const STEPS_PER_CONTROL: u64 = (PHYSICS_HZ / CONTROL_HZ) as u64;
+
+/// Plant + sensors + autopilot.
+pub struct VehicleSim {
+    plant: Plant,
+    sensors: SensorSuite,
+    autopilot: Autopilot,
+    actuators: [f64; 4],
+}
+
+impl std::fmt::Debug for VehicleSim {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VehicleSim")
+            .field("tick", &self.plant.tick())
+            .field("actuators", &self.actuators)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Copies the plant's sensor sample into the autopilot's input (the HIL boundary).
+pub fn to_autopilot_input(s: &SensorSample) -> SensorInput {
+    let us = |t: f64| (t.max(0.0) * 1e6).round() as u64;
+    SensorInput {
+        time_us: us(s.time_s),
+        gyro_rps: s.imu.gyro_rps.to_array(),
+        accel_mps2: s.imu.accel_mps2.to_array(),
+        baro_altitude_m: s.baro.as_ref().map(|b| b.altitude_m),
+        position_fix: s.position_fix.as_ref().map(|f| ApFix {
+            position_m: f.position_m.to_array(),
+            velocity_mps: f.velocity_mps.to_array(),
+            measured_at_us: us(f.measured_at_s),
+        }),
+        rangefinder_m: s.rangefinder,
+        battery_voltage_v: s.battery.voltage_v,
+        battery_current_a: s.battery.current_a,
+        battery_consumed_mah: s.battery.consumed_mah,
+    }
+}
+
+impl VehicleSim {
+    /// Builds the vehicle of `scenario` with every noise stream derived from `seed`.
+    pub fn new(scenario: &Scenario, seed: u64) -> Result<VehicleSim, RunError> {
+        let file = &scenario.file;
+        let plant = Plant::new(&file.world.scene(), &plant_config(file), seed)
+            .map_err(|e| RunError::Plant(e.to_string()))?;
+        let sensors = SensorSuite::new(&file.sensors.flight_config(), seed)
+            .map_err(|e| RunError::Sensors(e.to_string()))?;
+        let autopilot = Autopilot::new(scenario.params.clone())
+            .map_err(|e| RunError::Autopilot(e.to_string()))?;
+        Ok(VehicleSim {
+            plant,
+            sensors,
+            autopilot,
+            actuators: [0.0; 4],
+        })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The autopilot.
+    pub fn autopilot(&self) -> &Autopilot {
+        &self.autopilot
+    }
+
+    /// Simulated time, seconds.
+    pub fn time_s(&self) -> f64 {
+        self.plant.time_s()
+    }
+
+    /// Whether the next [`VehicleSim::step`] runs the control loop.
+    pub fn is_control_tick(&self) -> bool {
+        self.plant.tick() % STEPS_PER_CONTROL == 0
+    }
+
+    /// Advances one physics step. On control ticks it first calls `clients` with the
+    /// autopilot (to deliver and collect MAVLink messages), then samples the sensors and runs
+    /// one autopilot loop.
+    pub fn step<E>(
+        &mut self,
+        clients: impl FnOnce(&mut Autopilot, f64) -> Result<(), E>,
+    ) -> Result<(), E> {
+        if self.is_control_tick() {
+            clients(&mut self.autopilot, self.plant.time_s())?;
+            let sample = self.sensors.sample(&self.plant);
+            self.actuators = self.autopilot.update(&to_autopilot_input(&sample));
+        }
+        self.plant.step(self.actuators);
+        Ok(())
+    }
+}
