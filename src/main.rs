@@ -21,6 +21,8 @@ enum Command {
     Render(cli::render::RenderArgs),
     /// Run a ground-plane / landing-zone detector on a 16-bit depth PNG.
     Detect(cli::detect::DetectArgs),
+    /// Measure how fast each part runs on this machine.
+    Bench(cli::bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
         Command::Run(args) => cli::run::run(args),
         Command::Render(args) => cli::render::run(args),
         Command::Detect(args) => cli::detect::run(args),
+        Command::Bench(args) => cli::bench::run(args),
     };
     match result {
         Ok(v) => v.exit_code(),

@@ -1,0 +1,358 @@
+//! `landsim bench [--json] [--repeats N]`: how fast each part runs on this machine.
+//!
+//! Every figure is the median of `--repeats` timed repetitions after one warm-up, on one
+//! thread. Wall-clock timing lives here and in the criterion benches only — never in tests.
+
+use super::Verdict;
+use anyhow::Context;
+use autopilot_shim::Mode;
+use scenarios::format::{self, Scenario};
+use scenarios::runner::{self, RunOptions, VehicleSim};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `landsim bench`.
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    /// Print the figures as JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Timed repetitions per figure (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub repeats: usize,
+    /// Scenario flown by the closed-loop figures.
+    #[arg(long, default_value = "scenarios/scenes/land_10m.toml")]
+    pub scenario: PathBuf,
+    /// Depth renderer for the camera figures: gpu, cpu or auto.
+    #[arg(long, default_value = "auto")]
+    pub renderer: String,
+}
+
+/// One measured figure.
+#[derive(Debug, Clone, Serialize)]
+pub struct Figure {
+    /// What was measured.
+    pub name: String,
+    /// The median value.
+    pub value: f64,
+    /// Its unit.
+    pub unit: String,
+    /// The target, in the same unit, if it has one.
+    pub target: Option<f64>,
+    /// Whether larger values are better (rates) or smaller (times).
+    pub higher_is_better: bool,
+    /// Notes: what exactly ran.
+    pub note: String,
+}
+
+impl Figure {
+    fn meets_target(&self) -> Option<bool> {
+        self.target.map(|t| {
+            if self.higher_is_better {
+                self.value >= t
+            } else {
+                self.value <= t
+            }
+        })
+    }
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    /// CPU model and core count of this machine.
+    pub machine: String,
+    /// landsim version.
+    pub landsim_version: String,
+    /// Repetitions per figure.
+    pub repeats: usize,
+    /// The figures.
+    pub figures: Vec<Figure>,
+}
+
+fn median(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    let n = xs.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        xs[n / 2]
+    } else {
+        0.5 * (xs[n / 2 - 1] + xs[n / 2])
+    }
+}
+
+/// Runs `work` once to warm up, then `repeats` times, returning the median of what it returns.
+fn measure(repeats: usize, mut work: impl FnMut() -> anyhow::Result<f64>) -> anyhow::Result<f64> {
+    work()?;
+    let mut values = Vec::with_capacity(repeats);
+    for _ in 0..repeats.max(1) {
+        values.push(work()?);
+    }
+    Ok(median(values))
+}
+
+fn machine() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".to_string());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!("{model}, {cores} cores")
+}
+
+/// Physics steps per second of the plant alone, in free flight with constant actuators.
+fn physics_steps_per_s(scenario: &Scenario) -> anyhow::Result<f64> {
+    let file = &scenario.file;
+    let mut config = format::plant_config(file);
+    config.start_position_m[2] = 50.0;
+    let mut plant = sim::plant::Plant::new(&file.world.scene(), &config, file.seed)
+        .map_err(|e| anyhow::anyhow!("plant: {e}"))?;
+    let steps = 12_000u64;
+    let start = Instant::now();
+    for _ in 0..steps {
+        plant.step([0.75; 4]);
+    }
+    Ok(steps as f64 / start.elapsed().as_secs_f64())
+}
+
+/// Real-time factor of the closed loop driven directly (no MAVLink link): arm, take off to
+/// 10 m, LAND, until disarmed or 60 s.
+fn closed_loop_direct_rtf(scenario: &Scenario) -> anyhow::Result<f64> {
+    let mut vehicle = VehicleSim::new(scenario, scenario.file.seed)?;
+    let mut phase = 0u8;
+    let start = Instant::now();
+    let end_s = 60.0;
+    while vehicle.time_s() < end_s {
+        vehicle.step(|ap, now| -> anyhow::Result<()> {
+            // The same script as the scenario's mission, as direct calls.
+            match phase {
+                0 if now >= 1.0 => {
+                    if ap.set_mode(Mode::Guided).is_ok() && ap.arm(false).is_ok() {
+                        phase = 1;
+                    }
+                }
+                1 if ap.takeoff(10.0).is_ok() => phase = 2,
+                2 if ap.status().position.z > 9.5 => {
+                    let _ = ap.set_mode(Mode::Land);
+                    phase = 3;
+                }
+                _ => {}
+            }
+            Ok(())
+        })?;
+        if phase == 3 && !vehicle.autopilot().armed() {
+            break;
+        }
+    }
+    Ok(vehicle.time_s() / start.elapsed().as_secs_f64())
+}
+
+/// Real-time factor of the full scenario run: mission script over the in-process MAVLink link.
+fn closed_loop_link_rtf(scenario: &Scenario) -> anyhow::Result<f64> {
+    let out = runner::run(scenario, &RunOptions::default())?;
+    Ok(out.result.real_time_factor)
+}
+
+/// Milliseconds per depth frame (render + readback + error model) at 640×480, hovering 2 m
+/// over a cluttered floor.
+fn kinect_frame_ms(renderer: &str, ideal: bool) -> anyhow::Result<(f64, String)> {
+    use sim::scene::{Material, Obstacle, Scene, Shape};
+    let mut scene = Scene::default();
+    for i in 0..6 {
+        let x = -1.5 + 0.6 * i as f64;
+        scene.obstacles.push(Obstacle {
+            name: None,
+            material: if i % 2 == 0 {
+                Material::Diffuse
+            } else {
+                Material::Specular
+            },
+            shape: Shape::Box {
+                center_m: [x, 0.4 * (i as f64 - 2.5), 0.2],
+                size_m: [0.3, 0.4, 0.4],
+                rpy_deg: [0.0, 0.0, 15.0 * i as f64],
+            },
+        });
+    }
+    let mut config = sim::kinect::KinectConfig::default();
+    if ideal {
+        config = config.into_ideal();
+    }
+    let choice: sim::kinect::RendererChoice = renderer
+        .parse()
+        .map_err(|e| super::bad_input(format!("--renderer: {e}")))?;
+    let mut kinect = sim::kinect::Kinect::new(&scene, &config, choice, 1)
+        .map_err(|e| anyhow::anyhow!("depth camera: {e}"))?;
+    let name = kinect.renderer_name();
+    let position = glam::DVec3::new(0.0, 0.0, 2.0);
+    let frames = 20;
+    let start = Instant::now();
+    for k in 0..frames {
+        let attitude = glam::DQuat::from_rotation_x(0.02 * (k as f64).sin());
+        kinect.capture_now(position, attitude, k as f64 / 30.0);
+    }
+    Ok((1e3 * start.elapsed().as_secs_f64() / frames as f64, name))
+}
+
+/// Frames per second of one detector method on a 640×480 synthetic down-facing frame with
+/// Kinect-like noise and a box in view.
+fn detector_fps(method: detector::Method) -> anyhow::Result<f64> {
+    use detector::synth::{CameraPose, Scene};
+    let frame = Scene::new(CameraPose::down_facing(2.0, 3.0, -2.0)).render_kinect(640, 480, 1);
+    let view = detector::DepthFrame::new(
+        &frame.depth,
+        640,
+        480,
+        detector::Intrinsics::kinect_640x480(),
+    )
+    .map_err(|e| anyhow::anyhow!("frame: {e}"))?;
+    let mut det = detector::Detector::new(detector::DetectorConfig::with_method(method))
+        .map_err(|e| anyhow::anyhow!("detector: {e}"))?;
+    let attitude = detector::Attitude::from_degrees(3.0, -2.0);
+    let n = 50;
+    let start = Instant::now();
+    for _ in 0..n {
+        det.detect_with_attitude(&view, attitude);
+    }
+    Ok(n as f64 / start.elapsed().as_secs_f64())
+}
+
+fn figure(
+    name: &str,
+    value: f64,
+    unit: &str,
+    target: Option<f64>,
+    higher_is_better: bool,
+    note: impl Into<String>,
+) -> Figure {
+    Figure {
+        name: name.to_string(),
+        value,
+        unit: unit.to_string(),
+        target,
+        higher_is_better,
+        note: note.into(),
+    }
+}
+
+/// Measures every figure.
+pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
+    let scenario = load_scenario(&args.scenario)?;
+    let r = args.repeats;
+    let mut figures = Vec::new();
+    let steps = measure(r, || physics_steps_per_s(&scenario))?;
+    figures.push(figure(
+        "physics steps per second",
+        steps,
+        "steps/s",
+        None,
+        true,
+        "plant alone, free flight, scene of the closed-loop scenario",
+    ));
+    let direct = measure(r, || closed_loop_direct_rtf(&scenario))?;
+    figures.push(figure(
+        "closed loop, direct calls",
+        direct,
+        "× real time",
+        Some(200.0),
+        true,
+        "1200 Hz physics + 400 Hz control, arm/take-off/land by direct calls, no camera",
+    ));
+    let link = measure(r, || closed_loop_link_rtf(&scenario))?;
+    figures.push(figure(
+        "closed loop, in-process MAVLink",
+        link,
+        "× real time",
+        Some(200.0),
+        true,
+        format!(
+            "the scenario's mission over MAVLink 2 bytes ({} s)",
+            scenario.file.expect.time_limit_s
+        ),
+    ));
+    for (ideal, label, target) in [
+        (false, "full error model", 8.0),
+        (true, "ideal", 8.0),
+    ] {
+        let mut name = String::new();
+        let ms = measure(r, || {
+            let (ms, n) = kinect_frame_ms(&args.renderer, ideal)?;
+            name = n;
+            Ok(ms)
+        })?;
+        figures.push(figure(
+            &format!("depth frame 640×480, {label}"),
+            ms,
+            "ms/frame",
+            Some(target),
+            false,
+            format!("renderer {name}: render + readback + error model"),
+        ));
+    }
+    if args.renderer != "cpu" {
+        let ms = measure(r, || Ok(kinect_frame_ms("cpu", false)?.0))?;
+        figures.push(figure(
+            "depth frame 640×480, CPU ray caster",
+            ms,
+            "ms/frame",
+            Some(40.0),
+            false,
+            "CPU reference renderer with the full error model",
+        ));
+    }
+    for (method, target) in [
+        (detector::Method::A2, 500.0),
+        (detector::Method::Lz, 60.0),
+        (detector::Method::LzAttitude, 500.0),
+    ] {
+        let fps = measure(r, || detector_fps(method))?;
+        figures.push(figure(
+            &format!("detector {}", method.name()),
+            fps,
+            "frames/s",
+            Some(target),
+            true,
+            "640×480, one thread",
+        ));
+    }
+    Ok(BenchReport {
+        machine: machine(),
+        landsim_version: env!("CARGO_PKG_VERSION").to_string(),
+        repeats: r,
+        figures,
+    })
+}
+
+fn load_scenario(path: &Path) -> anyhow::Result<Scenario> {
+    format::load(path).map_err(|e| super::bad_input(e.to_string()))
+}
+
+/// Runs `landsim bench`.
+pub fn run(args: &BenchArgs) -> anyhow::Result<Verdict> {
+    let report = measure_all(args).context("benchmark")?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("machine: {} (median of {} runs)", report.machine, report.repeats);
+        println!("{:<40} {:>12} {:<12} {:>8}  note", "figure", "value", "unit", "target");
+        for f in &report.figures {
+            let target = match (f.target, f.meets_target()) {
+                (Some(t), Some(ok)) => format!("{}{t}", if ok { "ok " } else { "MISS " }),
+                _ => String::new(),
+            };
+            println!(
+                "{:<40} {:>12.1} {:<12} {:>8}  {}",
+                f.name, f.value, f.unit, target, f.note
+            );
+        }
+    }
+    Ok(Verdict::Pass)
+}
