@@ -6,7 +6,7 @@
 //! the row maximum of 640 readings with σ = 6 mm and 11.5 mm disparity steps). Compared with
 //! T = 30 mm that bias alone would mark a third of the ground as obstacle. After the fit we
 //! therefore rescale the curve by the median of D/C over readings near it (within
-//! (C − 3T, C + T), on every second row and column): one multiplicative factor, which keeps
+//! (C − 3T, C + T), on every second row and fourth column): one multiplicative factor, which keeps
 //! the double-exponential form and follows the noise's growth with depth. The reported
 //! `fit_rms_mm` is still the RMS of the envelope fit, the thesis's confidence signal.
 
@@ -171,7 +171,7 @@ impl CurveStage {
         for v in (0..frame.height()).step_by(2) {
             let row = frame.row(v);
             let (start, step) = map.fixed_point_row(v);
-            for u in (0..frame.width()).step_by(2) {
+            for u in (0..frame.width()).step_by(4) {
                 let d = row[u];
                 let r = (((start + u as i64 * step).max(0) >> 16) as usize).min(last);
                 if d > self.lo[r] && d < self.hi[r] && d <= cfg.max_depth_mm {

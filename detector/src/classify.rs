@@ -20,6 +20,15 @@ pub fn bands(expected: &[f64], th: &Threshold, lo: &mut [u16], hi: &mut [u16]) {
     }
 }
 
+/// Branch-free mask byte: UNKNOWN (128) when not `ok`, OBSTACLE (255) when `obstacle`,
+/// GROUND (0) otherwise.
+#[inline(always)]
+fn code(ok: bool, obstacle: bool) -> u8 {
+    (obstacle as u8).wrapping_neg() | ((!ok as u8) << 7)
+}
+
+const _: () = assert!(GROUND == 0 && UNKNOWN == 128 && OBSTACLE == 255);
+
 /// Pixel counts of a classification.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Counts {
@@ -47,24 +56,29 @@ pub fn classify(
         let (mut valid, mut obst) = (0usize, 0usize);
         if map.is_identity() {
             let (l, h) = (lo[v], hi[v]);
+            let (mut vc, mut oc) = (0u32, 0u32);
             for (m, &d) in out.iter_mut().zip(row) {
-                let ok = d != 0 && d <= max_mm;
-                let g = d > l && d < h;
-                *m = if !ok { UNKNOWN } else if g { GROUND } else { OBSTACLE };
-                valid += ok as usize;
-                obst += (ok && !g) as usize;
+                let ok = (d != 0) & (d <= max_mm);
+                let g = (d > l) & (d < h);
+                let o = ok & !g;
+                *m = code(ok, o);
+                vc += ok as u32;
+                oc += o as u32;
             }
+            valid += vc as usize;
+            obst += oc as usize;
         } else {
             let (start, step) = map.fixed_point_row(v);
             let mut acc = start;
             for (m, &d) in out.iter_mut().zip(row) {
                 let r = ((acc.max(0) >> 16) as usize).min(last);
                 acc += step;
-                let ok = d != 0 && d <= max_mm;
-                let g = d > lo[r] && d < hi[r];
-                *m = if !ok { UNKNOWN } else if g { GROUND } else { OBSTACLE };
+                let ok = (d != 0) & (d <= max_mm);
+                let g = (d > lo[r]) & (d < hi[r]);
+                let o = ok & !g;
+                *m = code(ok, o);
                 valid += ok as usize;
-                obst += (ok && !g) as usize;
+                obst += o as usize;
             }
         }
         counts.valid += valid;

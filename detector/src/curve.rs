@@ -8,8 +8,10 @@
 //! - Initial guess: a log-linear least-squares fit ln z = ln A + B·t gives the single
 //!   exponential that best matches; the double exponential starts as A/2·e^((B−δ)t) +
 //!   A/2·e^((B+δ)t) for δ ∈ {0.5, 2, 5} (a single exponential with added curvature), and the
-//!   best converged start wins. A start that already fits within 0.05 % of the mean depth is
-//!   accepted at once.
+//!   best converged start wins. A start that already fits within 1 % of the mean depth (20 mm
+//!   at 2 m, several times the envelope noise) is accepted at once.
+//! - At most [`MAX_FIT_POINTS`] points are used: longer profiles are decimated evenly (the
+//!   median-filtered envelope is smooth over a few rows, so this loses nothing but time).
 //! - A nearly flat profile (level down-facing camera) needs no special case: the log-linear
 //!   slope is ≈ 0 and LM settles in the valley a + c = mean with b, d ≈ 0, at noise-level RMS.
 //! - Failure is clean: fewer than [`MIN_FIT_POINTS`] points, a zero row span, non-finite
@@ -18,15 +20,19 @@
 use nalgebra::{Matrix4, Vector4};
 use thiserror::Error;
 
+/// Largest number of points fitted; longer inputs are decimated evenly.
+pub const MAX_FIT_POINTS: usize = 160;
+/// Relative RMS below which the first converged start is accepted.
+const GOOD_FIT: f64 = 0.01;
 /// Fewest points a fit accepts.
 pub const MIN_FIT_POINTS: usize = 8;
 /// Iteration limit of one LM run.
 pub const MAX_ITERATIONS: usize = 200;
 /// Largest |exponent| over the normalised row span accepted during the fit (e^60 ≈ 1e26).
 const MAX_EXPONENT: f64 = 60.0;
-/// Converged when an accepted step lowers the cost by less than this fraction (Matlab's
-/// default `TolFun` is the same 1e-6).
-const REL_TOL: f64 = 1e-6;
+/// Converged when an accepted step lowers the cost by less than this fraction (the RMS then
+/// moves by under 5 ppm, far below the sensor's resolution).
+const REL_TOL: f64 = 1e-5;
 
 /// The ground curve f(y) = a·e^(b·y) + c·e^(d·y): expected ground depth (mm) at row y.
 ///
@@ -106,6 +112,7 @@ pub fn fit(rows: &[f64], depths: &[f64]) -> Result<CurveFit, FitError> {
         return Err(FitError::TooFewPoints { got: n, need: MIN_FIT_POINTS });
     }
     let (rows, depths) = (&rows[..n], &depths[..n]);
+    let step = n.div_ceil(MAX_FIT_POINTS);
     let mut y0 = f64::INFINITY;
     let mut y1 = f64::NEG_INFINITY;
     let mut sum = 0.0;
@@ -122,11 +129,11 @@ pub fn fit(rows: &[f64], depths: &[f64]) -> Result<CurveFit, FitError> {
         return Err(FitError::TooFewPoints { got: n, need: MIN_FIT_POINTS });
     }
     let scale = sum / n as f64;
-    let data = Data { rows, depths, y0, inv_span: 1.0 / span, inv_scale: 1.0 / scale };
+    let data = Data { rows, depths, step, y0, inv_span: 1.0 / span, inv_scale: 1.0 / scale };
 
     // Log-linear single-exponential guess.
     let (mut st, mut sl, mut stt, mut stl) = (0.0, 0.0, 0.0, 0.0);
-    for i in 0..n {
+    for i in 0..data.len() {
         let (t, z) = data.point(i);
         let l = z.ln();
         st += t;
@@ -134,7 +141,7 @@ pub fn fit(rows: &[f64], depths: &[f64]) -> Result<CurveFit, FitError> {
         stt += t * t;
         stl += t * l;
     }
-    let nf = n as f64;
+    let nf = data.len() as f64;
     let den = nf * stt - st * st;
     let slope = if den.abs() > 1e-12 { (nf * stl - st * sl) / den } else { 0.0 };
     let slope = slope.clamp(-MAX_EXPONENT / 2.0, MAX_EXPONENT / 2.0);
@@ -150,7 +157,7 @@ pub fn fit(rows: &[f64], depths: &[f64]) -> Result<CurveFit, FitError> {
                 if best.as_ref().is_none_or(|b| cost < b.1) {
                     best = Some((p, cost, it));
                 }
-                if (cost / nf).sqrt() < 5e-4 {
+                if (cost / nf).sqrt() < GOOD_FIT {
                     break;
                 }
             }
@@ -179,6 +186,7 @@ pub fn fit(rows: &[f64], depths: &[f64]) -> Result<CurveFit, FitError> {
 struct Data<'a> {
     rows: &'a [f64],
     depths: &'a [f64],
+    step: usize,
     y0: f64,
     inv_span: f64,
     inv_scale: f64,
@@ -186,12 +194,13 @@ struct Data<'a> {
 
 impl Data<'_> {
     fn len(&self) -> usize {
-        self.rows.len()
+        self.rows.len().div_ceil(self.step)
     }
 
-    /// Normalised (t, z) of point `i`.
+    /// Normalised (t, z) of (decimated) point `i`.
     fn point(&self, i: usize) -> (f64, f64) {
-        ((self.rows[i] - self.y0) * self.inv_span, self.depths[i] * self.inv_scale)
+        let j = i * self.step;
+        ((self.rows[j] - self.y0) * self.inv_span, self.depths[j] * self.inv_scale)
     }
 
     fn cost(&self, p: &Vector4<f64>) -> f64 {

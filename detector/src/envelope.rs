@@ -5,7 +5,8 @@ use crate::frame::DepthFrame;
 use crate::rotate::RowMap;
 
 /// Fills `env[r]` with the largest valid reading (0 < D ≤ `max_mm`) of row `r` of `map`
-/// (0 when the row has none) and `count[r]` with its number of valid readings. Both slices
+/// (0 when the row has none) and `count[r]` with its number of valid readings. Plain rows use
+/// every pixel; rotated rows every second pixel of every second image row. Both slices
 /// must hold `map.rows()` entries.
 pub fn row_envelope(frame: &DepthFrame<'_>, map: &RowMap, max_mm: u16, env: &mut [u16], count: &mut [u32]) {
     let rows = map.rows();
@@ -27,13 +28,16 @@ pub fn row_envelope(frame: &DepthFrame<'_>, map: &RowMap, max_mm: u16, env: &mut
         }
         return;
     }
+    // Rotated rows: every second image row and column (each rotated row still collects
+    // up to ~200 readings; a quarter of the memory traffic).
     let last = rows - 1;
-    for v in 0..frame.height() {
+    for v in (0..frame.height()).step_by(2) {
         let (start, step) = map.fixed_point_row(v);
         let mut acc = start;
-        for &d in frame.row(v) {
+        let step2 = 2 * step;
+        for &d in frame.row(v).iter().step_by(2) {
             let r = ((acc.max(0) >> 16) as usize).min(last);
-            acc += step;
+            acc += step2;
             if d != 0 && d <= max_mm {
                 env[r] = env[r].max(d);
                 count[r] += 1;
@@ -121,8 +125,10 @@ mod tests {
         let mut env = [0u16; 3];
         let mut cnt = [0u32; 3];
         row_envelope(&f, &m, 5000, &mut env, &mut cnt);
-        // row 0 is the rightmost column.
-        assert_eq!(env, [6, 5, 4]);
+        // Row 0 is the rightmost column; rotated rows sample every second row and column,
+        // so only image row 0, columns 0 and 2, are read.
+        assert_eq!(env, [3, 0, 1]);
+        assert_eq!(cnt, [1, 0, 1]);
     }
 
     #[test]

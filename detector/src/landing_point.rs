@@ -1,8 +1,8 @@
 //! The best landing point: the centre of the largest obstacle-free, hole-aware disc.
 //!
 //! The mask is reduced to blocks of [`BLOCK`]×[`BLOCK`] pixels. A block is blocked when it
-//! holds a pixel of a size-filtered obstacle or when more than half of its pixels have no
-//! reading (a hole is not known to be free). An exact Euclidean distance transform
+//! holds a pixel of a size-filtered obstacle or when more than half of its pixels (sampled on
+//! every second row) have no reading (a hole is not known to be free). An exact Euclidean distance transform
 //! (Felzenszwalb–Huttenlocher) over the block grid gives each free block's distance to the
 //! nearest blocked block, limited by the distance to the image border (the disc must be in
 //! view). The clearance in metres is that radius times depth/f at the block. The point is
@@ -56,7 +56,8 @@ impl LandingSearch {
         self.zsum.resize(n, 0);
         self.blocked.clear();
         self.blocked.resize(n, false);
-        for v in 0..h {
+        // Block statistics from every second row (half the cost, 32 samples per block).
+        for v in (0..h).step_by(2) {
             let base = (v / BLOCK) * gw;
             let mrow = &mask[v * w..(v + 1) * w];
             let drow = frame.row(v);
@@ -64,9 +65,9 @@ impl LandingSearch {
                 let (mut unk, mut zs, mut zc) = (0u32, 0u64, 0u32);
                 for (&m, &d) in mc.iter().zip(dc) {
                     unk += (m == UNKNOWN) as u32;
-                    let g = m == GROUND;
-                    zs += if g { u64::from(d) } else { 0 };
-                    zc += g as u32;
+                    let g = (m == GROUND) as u32;
+                    zs += u64::from(u32::from(d) * g);
+                    zc += g;
                 }
                 let i = base + bi;
                 self.unknown[i] += unk;

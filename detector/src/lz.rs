@@ -2,9 +2,9 @@
 //! over ±90° and the flip rule, or — the thesis's proposed future work — the same rotation
 //! and flip computed directly from the autopilot's roll and pitch.
 //!
-//! Search, coarse to fine: every 6° over [−90°, 90°) on a 4-pixel grid (1/16 of the
-//! pixels), then every 1° within ±5° of the best on a 2-pixel grid, then the vertex of a
-//! parabola through the best and its neighbours. The flip (eq. 4.1) is decided after the
+//! Search, coarse to fine: every 6° over [−90°, 90°) on an 8-pixel grid, then every 1°
+//! within ±5° of the best on a 4-pixel grid, then the vertex of a parabola through the best
+//! and its neighbours. The flip (eq. 4.1) is decided after the
 //! search from the full-resolution envelope, in [`crate::Detector`].
 
 use crate::config::{Attitude, DetectorConfig};
@@ -12,14 +12,19 @@ use crate::frame::{DepthFrame, Intrinsics};
 use crate::roll::{angles, RollScorer};
 use crate::rotate::RowMap;
 
+/// Sampling stride of the coarse search (1/64 of the pixels: 4800 at 640×480).
+pub const COARSE_STRIDE: usize = 8;
+/// Sampling stride of the fine search (1/16 of the pixels).
+pub const FINE_STRIDE: usize = 4;
+
 /// The LZ roll estimate, degrees in [−90, 90).
 pub fn search_roll(scorer: &mut RollScorer, frame: &DepthFrame<'_>, cfg: &DetectorConfig) -> f64 {
-    scorer.prepare(frame, 4, cfg.histogram_bin_mm, cfg.max_depth_mm);
+    scorer.prepare(frame, COARSE_STRIDE, cfg.histogram_bin_mm, cfg.max_depth_mm);
     if scorer.samples() == 0 {
         return 0.0;
     }
     let coarse = scorer.best_of(angles(-90.0, 84.0, 6.0)).map_or(0.0, |b| b.0);
-    scorer.prepare(frame, 2, cfg.histogram_bin_mm, cfg.max_depth_mm);
+    scorer.prepare(frame, FINE_STRIDE, cfg.histogram_bin_mm, cfg.max_depth_mm);
     let fine = scorer.best_of(angles(coarse - 5.0, coarse + 5.0, 1.0)).map_or(coarse, |b| b.0);
     wrap(scorer.refine(fine, 1.0))
 }

@@ -10,6 +10,7 @@ pub struct RollScorer {
     ys: Vec<f32>,
     bins: Vec<u16>,
     counts: Vec<u16>,
+    cells: Vec<u32>,
     rowmax: Vec<u16>,
     stride: usize,
     nbins: usize,
@@ -47,8 +48,11 @@ impl RollScorer {
         // |ρ| ≤ √2 · max(|x|, |y|).
         self.half_rows = (far * std::f64::consts::SQRT_2 / stride as f64) as usize + 2;
         let rows = 2 * self.half_rows + 1;
+        self.counts.clear();
         self.counts.resize(rows * self.nbins, 0);
+        self.rowmax.clear();
         self.rowmax.resize(rows, 0);
+        self.cells.resize(self.bins.len(), 0);
     }
 
     /// Number of samples loaded.
@@ -59,8 +63,6 @@ impl RollScorer {
     /// The score of rotation `theta` (radians): the sum over rotated rows of the row
     /// histogram's peak count.
     pub fn score(&mut self, theta: f64) -> u64 {
-        self.counts.fill(0);
-        self.rowmax.fill(0);
         let (s, c) = theta.sin_cos();
         let inv = 1.0 / self.stride as f32;
         let (a, b) = (-s as f32 * inv, c as f32 * inv);
@@ -70,13 +72,20 @@ impl RollScorer {
         for i in 0..self.bins.len() {
             let r = ((a * self.xs[i] + b * self.ys[i] + off).max(0.0) as usize).min(last);
             let cell = r * nb + self.bins[i] as usize;
+            self.cells[i] = cell as u32;
             let n = self.counts[cell].saturating_add(1);
             self.counts[cell] = n;
             if n > self.rowmax[r] {
                 self.rowmax[r] = n;
             }
         }
-        self.rowmax.iter().map(|&m| u64::from(m)).sum()
+        let score = self.rowmax.iter().map(|&m| u64::from(m)).sum();
+        // Undo only the touched cells (cheaper than clearing the whole table).
+        for &c in &self.cells {
+            self.counts[c as usize] = 0;
+        }
+        self.rowmax.fill(0);
+        score
     }
 
     /// The best angle (radians) among `angles_deg`, with the score of each best.

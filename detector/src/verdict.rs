@@ -37,6 +37,25 @@ pub enum Reason {
     FitUntrusted,
 }
 
+/// Index of the first OBSTACLE byte of `row` at or after `u` (row length when none),
+/// skipping 16-byte blocks that hold none.
+fn next_obstacle(row: &[u8], mut u: usize) -> usize {
+    while u + 16 <= row.len() {
+        let block: &[u8; 16] = match row[u..u + 16].try_into() {
+            Ok(b) => b,
+            Err(_) => break,
+        };
+        if block.iter().fold(0u8, |acc, &b| acc | (b == OBSTACLE) as u8) != 0 {
+            break;
+        }
+        u += 16;
+    }
+    while u < row.len() && row[u] != OBSTACLE {
+        u += 1;
+    }
+    u
+}
+
 /// One horizontal run of obstacle pixels.
 #[derive(Debug, Clone, Copy)]
 struct Run {
@@ -95,9 +114,9 @@ impl Components {
             let cur_start = self.runs.len();
             let mut u = 0usize;
             while u < w {
-                if mrow[u] != OBSTACLE {
-                    u += 1;
-                    continue;
+                u = next_obstacle(mrow, u);
+                if u >= w {
+                    break;
                 }
                 let u0 = u;
                 let mut a = 0.0f64;
