@@ -6,8 +6,9 @@ fn main() {
     let s = all.iter().find(|s| s.name == name).unwrap();
     let f = s.scene.render_kinect(640, 480, 3);
     let v = DepthFrame::new(&f.depth, 640, 480, f.intrinsics).unwrap();
-    let mut det = Detector::new(DetectorConfig::with_method(Method::LzAttitude)).unwrap();
-    let r = det.detect_with_attitude(&v, s.attitude).clone();
+    let m: Method = std::env::args().nth(2).unwrap_or("lz-attitude".into()).parse().unwrap();
+    let mut det = Detector::new(DetectorConfig::with_method(m)).unwrap();
+    let r = if m == Method::LzAttitude { det.detect_with_attitude(&v, s.attitude).clone() } else { det.detect(&v).clone() };
     println!("{:?} {:?} ex {:?} curve {:?} rms {:?}", r.verdict, r.reason, r.exclusions, r.curve, r.fit_rms_mm);
     let st = det.debug_stage();
     for i in (0..st.0.len()).step_by(4) {

@@ -36,6 +36,7 @@ pub struct CurveStage {
     /// Rows kept for the fit.
     pub keep: Vec<bool>,
     order: Vec<usize>,
+    keep_backup: Vec<bool>,
     fit_rows: Vec<f64>,
     fit_z: Vec<f64>,
     /// Expected ground depth per row, mm.
@@ -54,6 +55,9 @@ impl CurveStage {
         self.count.resize(rows, 0);
         self.filtered.resize(rows, f64::NAN);
         self.keep.resize(rows, false);
+        if self.keep_backup.capacity() < rows {
+            self.keep_backup.reserve(rows - self.keep_backup.len());
+        }
         self.expected.resize(rows, f64::NAN);
         self.lo.resize(rows, 0);
         self.hi.resize(rows, 0);
@@ -98,7 +102,8 @@ impl CurveStage {
 
     /// Applies the exclusion rules and fits the curve to the kept rows, then refines: rows
     /// whose envelope is more than 2·T off the fitted curve are dropped and the curve refitted,
-    /// up to [`REFIT_ROUNDS`] times (the iterative refinement the thesis proposes as future
+    /// up to [`REFIT_ROUNDS`] times, while fewer than a quarter of the rows would go and the
+    /// RMS falls (the iterative refinement the thesis proposes as future
     /// work; it removes drop-off and object rows whose edges are too gradual for the jump
     /// rules).
     pub fn fit(&mut self, rows: usize, cfg: &DetectorConfig) -> (Result<CurveFit, FitError>, Exclusions) {
@@ -106,23 +111,33 @@ impl CurveStage {
         let mut result = self.fit_kept(rows);
         for _ in 0..REFIT_ROUNDS {
             let Ok(f) = &result else { break };
-            let curve = f.curve;
-            let mut dropped = 0;
-            for r in 0..rows {
-                if self.keep[r] {
-                    let c = curve.eval(r as f64);
-                    if (self.filtered[r] - c).abs() > 2.0 * cfg.threshold.at(c) {
-                        self.keep[r] = false;
-                        dropped += 1;
-                    }
-                }
-            }
-            if dropped == 0 {
+            let (curve, rms) = (f.curve, f.rms_mm);
+            let off = |r: usize, z: f64| {
+                let c = curve.eval(r as f64);
+                (z - c).abs() > 2.0 * cfg.threshold.at(c)
+            };
+            let dropped = (0..rows).filter(|&r| self.keep[r] && off(r, self.filtered[r])).count();
+            // Nothing to drop, or the fit is off over much of the profile (refining would
+            // chase it further): stop.
+            if dropped == 0 || 4 * dropped > ex.kept {
                 break;
             }
-            ex.refit += dropped;
-            ex.kept -= dropped.min(ex.kept);
-            result = self.fit_kept(rows);
+            self.keep_backup.clear();
+            self.keep_backup.extend_from_slice(&self.keep[..rows]);
+            for r in 0..rows {
+                if self.keep[r] && off(r, self.filtered[r]) {
+                    self.keep[r] = false;
+                }
+            }
+            let refit = self.fit_kept(rows);
+            if refit.as_ref().is_ok_and(|g| g.rms_mm < rms) {
+                ex.refit += dropped;
+                ex.kept -= dropped.min(ex.kept);
+                result = refit;
+            } else {
+                self.keep[..rows].copy_from_slice(&self.keep_backup);
+                break;
+            }
         }
         (result, ex)
     }

@@ -150,7 +150,10 @@ pub struct DetectorConfig {
     /// A view with fewer valid readings than this is `unknown` whatever its size (a handful
     /// of pixels cannot certify a landing area).
     pub min_valid_pixels: usize,
-    /// A fit with a larger envelope RMS than this is not trusted (`unknown`), mm.
+    /// A fit with a larger envelope RMS than this is not trusted (`unknown`), mm. Default 60:
+    /// down-facing fits at 2 m give 3–8 mm, forward views reaching 4–5 m (one disparity step
+    /// is 46–72 mm there) 15–45 mm, while fits that absorbed a drop-off or a wall gave 65 mm
+    /// and more on the evaluation scenes.
     pub max_fit_rms_mm: f64,
     /// Smallest obstacle that makes a view unsafe, m.
     pub min_obstacle_m: f64,
@@ -180,7 +183,7 @@ impl Default for DetectorConfig {
             a3_step_deg: 2.0,
             min_valid_fraction: 0.25,
             min_valid_pixels: 500,
-            max_fit_rms_mm: 40.0,
+            max_fit_rms_mm: 60.0,
             min_obstacle_m: 0.05,
             footprint_m: 0.62,
             footprint_margin_m: 0.18,

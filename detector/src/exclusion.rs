@@ -3,11 +3,12 @@
 //! Rows are in canonical orientation: row 0 at the top (far), depth of the ground falling
 //! toward the bottom (near). In order:
 //! 1. Rows with no valid reading (zeros, readings above the range cap) are out (NaN).
-//! 2. Past the highest peak: scanning from the peak toward the top, the first row that falls
-//!    more than a noise tolerance (T/2 at the peak depth) below the peak, and everything above
-//!    it, is out (walls and obstacles at the far end). The tolerance is our choice: with a
-//!    level down-facing camera the envelope is flat and its maximum lands on a random row; the
-//!    thesis's strict rule would throw away a random part of the view.
+//! 2. Past the highest peak: when the envelope still rises into the peak (by more than T/2
+//!    over the [`PEAK_SLOPE_ROWS`] rows below it), every row above the peak is out, as in the
+//!    thesis (walls and obstacles at the far end). When it arrives flat (a level down-facing
+//!    camera, whose envelope maximum lands on a random row), only the rows from the first one
+//!    more than T/2 below the peak onward are out; the thesis's strict rule would throw away a
+//!    random part of the view.
 //! 3. Row-covering objects: scanning upward, a negative jump (the envelope drops by more than
 //!    J within [`JUMP_SPAN`] rows) followed by a positive one marks rows covered by an
 //!    object; they are out (with up to [`JUMP_SPAN`] rows either side). This rule runs before
@@ -38,6 +39,9 @@ pub struct Exclusions {
     /// Rows removed by the refinement after the first fit ([`crate::a2::CurveStage::fit`]).
     pub refit: usize,
 }
+
+/// Rows below the peak over which rule 2 decides whether the ground still rises into it.
+pub const PEAK_SLOPE_ROWS: usize = 20;
 
 /// Rows over which the envelope derivative of rule 3 is taken.
 pub const JUMP_SPAN: usize = 4;
@@ -125,8 +129,19 @@ pub fn select_rows(filtered: &[f64], th: &Threshold, keep: &mut [bool], order: &
     let Some(peak) = peak else {
         return ex;
     };
-    let floor = filtered[peak] - 0.5 * th.at(filtered[peak]);
-    if let Some(cut) = (0..peak).rev().find(|&r| keep[r] && filtered[r] < floor) {
+    // Tolerance only where the ground is locally flat at the peak (level down-facing view):
+    // if the envelope still rises steeply into the peak, what lies beyond is a wall or a
+    // plateau and the thesis's strict rule applies.
+    let tol = 0.5 * th.at(filtered[peak]);
+    let below = (peak + 1..n).filter(|&r| keep[r]).nth(PEAK_SLOPE_ROWS);
+    let rising = below.is_some_and(|r| filtered[peak] - filtered[r] > tol);
+    let floor = if rising { filtered[peak] } else { filtered[peak] - tol };
+    let cut = if rising {
+        peak.checked_sub(1)
+    } else {
+        (0..peak).rev().find(|&r| keep[r] && filtered[r] < floor)
+    };
+    if let Some(cut) = cut {
         for k in keep.iter_mut().take(cut + 1) {
             if *k {
                 *k = false;
