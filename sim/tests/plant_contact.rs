@@ -110,8 +110,15 @@ fn start_inside_an_obstacle_is_refused_by_name() {
         other => panic!("unexpected {other:?}"),
     }
     assert!(err.to_string().contains("desk"));
-    // Beside the desk is fine.
+    // Beside the desk is fine, and so is standing on its top (0.5 m): no touchdown then.
     assert!(Plant::new(&desk_scene(), &config_at([2.0, 0.0, 0.0]), 1).is_ok());
+    let mut on_top = Plant::new(&desk_scene(), &config_at([0.0, 0.0, 0.5]), 1).unwrap();
+    assert!(on_top.truth().on_ground);
+    for _ in 0..600 {
+        on_top.step([0.0; 4]);
+    }
+    assert!(on_top.touchdowns().is_empty(), "{:?}", on_top.touchdowns());
+    assert!(on_top.crash().is_none());
 }
 
 #[test]

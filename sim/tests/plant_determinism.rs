@@ -100,10 +100,9 @@ fn free_flight_and_rapier_paths_agree() {
     let moved = (hybrid[steps as usize - 1].position_m - hybrid[0].position_m).length();
     assert!(moved > 1.0, "the flight goes somewhere: {moved}");
     eprintln!("max position difference {max_dp} m, attitude {max_dang} rad");
-    // f32 rapier with solver sub-steps against the f64 integrator: ≈ 0.1 % of the distance
-    // flown, well under a centimetre over 3 s.
-    assert!(max_dp < 1e-2, "position difference {max_dp} m");
-    assert!(max_dang < 2e-3, "attitude difference {max_dang} rad");
+    // f32 rapier against the f64 integrator: ≈ 0.1 % of the distance flown.
+    assert!(max_dp < 5e-3, "position difference {max_dp} m");
+    assert!(max_dang < 1e-3, "attitude difference {max_dang} rad");
 }
 
 #[test]
@@ -140,4 +139,21 @@ fn both_paths_touch_down_alike() {
     assert!(dv < 0.01 * r.vertical_speed_mps, "{h:?} vs {r:?}");
     let dp = (glam::DVec3::from(h.position_m) - glam::DVec3::from(r.position_m)).length();
     assert!(dp < 5e-3, "{dp}");
+}
+
+#[test]
+fn plants_and_sensors_can_run_on_worker_threads() {
+    // Scenarios run in parallel across seeds: both must be Send.
+    fn assert_send<T: Send>(_: &T) {}
+    let plant = Plant::new(&Scene::default(), &PlantConfig::default(), 1).unwrap();
+    let sensors =
+        sim::sensors::SensorSuite::new(&sim::sensors::SensorsConfig::default(), 1).unwrap();
+    assert_send(&plant);
+    assert_send(&sensors);
+    let handle = std::thread::spawn(move || {
+        let mut p = plant;
+        p.step([0.0; 4]);
+        p.tick()
+    });
+    assert_eq!(handle.join().unwrap(), 1);
 }

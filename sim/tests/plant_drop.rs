@@ -92,3 +92,22 @@ fn resting_start_registers_no_touchdown() {
     assert!(plant.crash().is_none());
     assert!(plant.truth().on_ground);
 }
+
+#[test]
+fn a_vehicle_asleep_on_the_ground_wakes_and_takes_off() {
+    let mut plant = dropped_from(0.0);
+    let z_rest = plant.truth().position_m.z;
+    // Disarmed, then idling (armed spin, 10 % actuator): it stays put.
+    for k in 0..(6 * 1200) {
+        plant.step(if k < 3 * 1200 { [0.0; 4] } else { [0.1; 4] });
+    }
+    assert!((plant.truth().position_m.z - z_rest).abs() < 2e-3);
+    assert!(plant.truth().velocity_mps.length() < 1e-3);
+    // Full throttle: thrust ≈ 2 × weight lifts it off within a second.
+    for _ in 0..1200 {
+        plant.step([1.0; 4]);
+    }
+    let t = plant.truth();
+    assert!(t.position_m.z > z_rest + 1.0, "{}", t.position_m.z);
+    assert!(!t.on_ground);
+}

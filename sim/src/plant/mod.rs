@@ -15,9 +15,16 @@
 //! margin of 0.1 m + two steps of travel) is clear of every static collider — the ground
 //! plane tested analytically, everything else by its AABB — the plant integrates the same
 //! equations itself in f64 ([`rigid`]), and hands the state to rapier only near geometry.
-//! The two paths agree to well under a millimetre over seconds of flight; this is tested in
-//! `tests/plant_handover.rs` by flying the same commands with
-//! [`Plant::set_rapier_everywhere`] on and off.
+//! The same commands flown with [`Plant::set_rapier_everywhere`] on and off stay within 5 mm
+//! and 1 mrad over 3 s of lively open-loop flight (f32 rapier against the f64 integrator;
+//! measured ≈ 1.1 mm and 0.2 mrad), and a drop through the handover touches down at the
+//! same time (±2 steps) and speed (±1 %); see `tests/plant_determinism.rs`. Each path on its
+//! own is bit-deterministic.
+//!
+//! Rapier runs one solver sub-step per 1/1200 s step (finer than its default 4 × 60 Hz),
+//! without contact recycling (touchdown detection reads fresh separations), and lets a
+//! vehicle resting under small loads (< 10 % of its weight) sleep, which makes a disarmed
+//! vehicle on the ground nearly free to step.
 //!
 //! # Conventions
 //! World ENU z-up; body FLU; `attitude` rotates body → world. The body origin is the centre

@@ -6,8 +6,10 @@
 //! v ← v + (F/m + g)·dt,  ω_b ← ω_b + I⁻¹·(τ_b − ω_b × I·ω_b)·dt,
 //! p ← p + v·dt,          q ← q · exp(ω_b·dt)  (body-frame rotation vector).
 //!
-//! Rapier additionally splits the step into solver sub-steps; the two paths agree to well
-//! under a millimetre over seconds of flight (see `tests/plant_handover.rs`).
+//! Rapier integrates in f32 and splits the step into solver sub-steps, so the two paths are
+//! not bit-identical; over 3 s of lively open-loop flight they stay within 5 mm in position
+//! and 1 mrad in attitude (measured ≈ 1.1 mm and 0.2 mrad), and a drop through the handover
+//! touches down at the same time and speed (`tests/plant_determinism.rs`).
 
 use glam::{DQuat, DVec3};
 

@@ -38,15 +38,6 @@ pub fn positive(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> 
     }
 }
 
-/// `value` must be finite and not negative.
-pub fn non_negative(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::new(join(prefix, name), "expected a value >= 0"))
-    }
-}
-
 /// `value` must be finite.
 pub fn finite(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
     if value.is_finite() {

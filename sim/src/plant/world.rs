@@ -21,6 +21,10 @@ const HANDOVER_MARGIN_M: f64 = 0.1;
 /// Bound on the body rate, rad/s (a real gyro saturates far below; keeps absurd
 /// configurations finite).
 const MAX_BODY_RATE_RPS: f64 = 300.0;
+/// Applied load, as a fraction of the weight, above which a resting (sleeping) body is woken.
+/// Below it the load can neither lift the vehicle nor slide it (friction ≥ 0.1) nor tip it
+/// (the feet are ±0.12 m out, the centre of mass ≈ 0.13 m up).
+const WAKE_FORCE_FRACTION: f64 = 0.1;
 /// Initial gap added below the gear when starting on the terrain, m (so the start pose
 /// never reads as overlapping).
 const START_GAP_M: f64 = 5e-4;
@@ -104,6 +108,8 @@ impl Plant {
         world.integration_parameters.dt = dt as f32;
         // Touchdown detection reads the manifolds' separations: they must be fresh each step.
         world.integration_parameters.contact_recycling = false;
+        // At 1200 Hz one solver sub-step is already finer than rapier's default 4 × 60 Hz.
+        world.integration_parameters.num_solver_iterations = 1;
 
         let mut ground = None;
         let mut static_aabbs = Vec::new();
@@ -150,7 +156,7 @@ impl Plant {
                     config.airframe.mass_kg as f32,
                     v32(inertia),
                 ))
-                .can_sleep(false),
+                .can_sleep(true),
         );
         let mut vehicle = Vec::new();
         for c in colliders::vehicle_colliders(&config.airframe, &layout) {
@@ -191,9 +197,14 @@ impl Plant {
         };
         plant.check_start_overlap()?;
         plant.specific_force = plant.state.attitude.inverse() * -plant.gravity;
-        if sz == 0.0 {
-            plant.detector.set_gear_in_contact(true);
-        }
+        // A vehicle starting on a surface (the terrain, or an obstacle's top) is not touching
+        // down: read the contacts of the start pose.
+        plant.scan_contacts();
+        let gear_down = plant
+            .contacts
+            .iter()
+            .any(|c| matches!(c.part, VehiclePart::GearFoot(_)));
+        plant.detector.set_gear_in_contact(gear_down);
         Ok(plant)
     }
 
@@ -300,10 +311,10 @@ impl Plant {
                 self.gravity,
                 dt,
             );
-        }
-        let rate = self.state.angular_velocity_body;
-        if rate.length() > MAX_BODY_RATE_RPS {
-            self.state.angular_velocity_body = rate * (MAX_BODY_RATE_RPS / rate.length());
+            let rate = self.state.angular_velocity_body;
+            if rate.length() > MAX_BODY_RATE_RPS {
+                self.state.angular_velocity_body = rate * (MAX_BODY_RATE_RPS / rate.length());
+            }
         }
         self.tick += 1;
         let accel = (self.state.velocity - s.velocity) / dt;
@@ -333,10 +344,16 @@ impl Plant {
             rb.set_angvel(v32(s.attitude * s.angular_velocity_body), true);
             self.in_rapier = true;
         }
+        // A body resting under small applied loads may sleep (rapier decides when); loads that
+        // could lift, slide or tip it wake it.
+        let weight = self.config.airframe.mass_kg * GRAVITY_MPS2;
+        let wake = f_world.length() > WAKE_FORCE_FRACTION * weight
+            || tau_world.length()
+                > WAKE_FORCE_FRACTION * weight * 0.5 * self.config.airframe.gear_foot_spread_m;
         rb.reset_forces(false);
         rb.reset_torques(false);
-        rb.add_force(v32(f_world), true);
-        rb.add_torque(v32(tau_world), true);
+        rb.add_force(v32(f_world), wake);
+        rb.add_torque(v32(tau_world), wake);
         self.world.step_with_events(&self.hook, &());
         let Some(rb) = self.world.bodies.get(self.body) else {
             return;
