@@ -7,12 +7,26 @@ use detector::{scenes, DepthFrame, Detector, DetectorConfig, Method};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let scene = scenes::down_obstacles().into_iter().find(|s| s.name == "crowded desk + chair").expect("scene");
+    let scene = scenes::down_obstacles()
+        .into_iter()
+        .find(|s| s.name == "crowded desk + chair")
+        .expect("scene");
     let f = scene.scene.render_kinect(640, 480, 1);
-    let Ok(view) = DepthFrame::new(&f.depth, 640, 480, f.intrinsics) else { return };
+    let Ok(view) = DepthFrame::new(&f.depth, 640, 480, f.intrinsics) else {
+        return;
+    };
     let mut g = c.benchmark_group("detect_640x480");
-    for method in [Method::A2, Method::LzAttitude, Method::Lz, Method::A3, Method::VDisparity, Method::Ransac] {
-        let Ok(mut det) = Detector::new(DetectorConfig::with_method(method)) else { continue };
+    for method in [
+        Method::A2,
+        Method::LzAttitude,
+        Method::Lz,
+        Method::A3,
+        Method::VDisparity,
+        Method::Ransac,
+    ] {
+        let Ok(mut det) = Detector::new(DetectorConfig::with_method(method)) else {
+            continue;
+        };
         let att = scene.attitude;
         g.bench_function(method.name(), |b| {
             b.iter(|| {

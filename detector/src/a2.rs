@@ -106,8 +106,17 @@ impl CurveStage {
     /// RMS falls (the iterative refinement the thesis proposes as future
     /// work; it removes drop-off and object rows whose edges are too gradual for the jump
     /// rules).
-    pub fn fit(&mut self, rows: usize, cfg: &DetectorConfig) -> (Result<CurveFit, FitError>, Exclusions) {
-        let mut ex = exclusion::select_rows(&self.filtered[..rows], &cfg.threshold, &mut self.keep, &mut self.order);
+    pub fn fit(
+        &mut self,
+        rows: usize,
+        cfg: &DetectorConfig,
+    ) -> (Result<CurveFit, FitError>, Exclusions) {
+        let mut ex = exclusion::select_rows(
+            &self.filtered[..rows],
+            &cfg.threshold,
+            &mut self.keep,
+            &mut self.order,
+        );
         let mut result = self.fit_kept(rows);
         for _ in 0..REFIT_ROUNDS {
             let Ok(f) = &result else { break };
@@ -116,7 +125,9 @@ impl CurveStage {
                 let c = curve.eval(r as f64);
                 (z - c).abs() > 2.0 * cfg.threshold.at(c)
             };
-            let dropped = (0..rows).filter(|&r| self.keep[r] && off(r, self.filtered[r])).count();
+            let dropped = (0..rows)
+                .filter(|&r| self.keep[r] && off(r, self.filtered[r]))
+                .count();
             // Nothing to drop, or the fit is off over much of the profile (refining would
             // chase it further): stop.
             if dropped == 0 || 4 * dropped > ex.kept {
@@ -163,7 +174,12 @@ impl CurveStage {
 
     /// The median of D/C over readings near the expected depth (see the module doc), or 1
     /// when fewer than 50 readings are near it.
-    pub fn bias_factor(&mut self, frame: &DepthFrame<'_>, map: &RowMap, cfg: &DetectorConfig) -> f64 {
+    pub fn bias_factor(
+        &mut self,
+        frame: &DepthFrame<'_>,
+        map: &RowMap,
+        cfg: &DetectorConfig,
+    ) -> f64 {
         let rows = map.rows();
         for r in 0..rows {
             let c = self.expected[r];
@@ -213,6 +229,11 @@ impl CurveStage {
 
     /// Turns the expected depths into ground bands.
     pub fn bands(&mut self, rows: usize, cfg: &DetectorConfig) {
-        classify::bands(&self.expected[..rows], &cfg.threshold, &mut self.lo[..rows], &mut self.hi[..rows]);
+        classify::bands(
+            &self.expected[..rows],
+            &cfg.threshold,
+            &mut self.lo[..rows],
+            &mut self.hi[..rows],
+        );
     }
 }

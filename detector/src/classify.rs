@@ -91,7 +91,11 @@ pub fn classify(
 /// number of valid pixels.
 pub fn all_unknown(frame: &DepthFrame<'_>, max_mm: u16, mask: &mut [u8]) -> usize {
     mask.fill(UNKNOWN);
-    frame.data().iter().filter(|&&d| d != 0 && d <= max_mm).count()
+    frame
+        .data()
+        .iter()
+        .filter(|&&d| d != 0 && d <= max_mm)
+        .count()
 }
 
 #[cfg(test)]
@@ -101,7 +105,10 @@ mod tests {
 
     #[test]
     fn band_edges() {
-        let th = Threshold { base_mm: 30.0, growth_mm_per_m2: 0.0 };
+        let th = Threshold {
+            base_mm: 30.0,
+            growth_mm_per_m2: 0.0,
+        };
         let (mut lo, mut hi) = ([0u16; 2], [0u16; 2]);
         bands(&[2000.0, f64::NAN], &th, &mut lo, &mut hi);
         let data = [1970, 1971, 2029, 2030, 2000, 0];
@@ -113,7 +120,16 @@ mod tests {
         let mut mask = [9u8; 6];
         let c = classify(&f, &RowMap::identity(3, 2), &lo2, &hi2, 5000, &mut mask);
         // |D − 2000| < 30: 1970 no, 1971 yes, 2029 yes; row 1 has no ground.
-        assert_eq!(mask, [OBSTACLE, GROUND, GROUND, OBSTACLE, OBSTACLE, UNKNOWN]);
-        assert_eq!(c, Counts { valid: 5, obstacle: 3 });
+        assert_eq!(
+            mask,
+            [OBSTACLE, GROUND, GROUND, OBSTACLE, OBSTACLE, UNKNOWN]
+        );
+        assert_eq!(
+            c,
+            Counts {
+                valid: 5,
+                obstacle: 3
+            }
+        );
     }
 }

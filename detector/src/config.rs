@@ -62,7 +62,9 @@ impl FromStr for Method {
         Method::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| format!("unknown method '{s}' (a1, a2, a3, lz, lz-attitude, vdisp, ransac)"))
+            .ok_or_else(|| {
+                format!("unknown method '{s}' (a1, a2, a3, lz, lz-attitude, vdisp, ransac)")
+            })
     }
 }
 
@@ -80,7 +82,10 @@ pub struct Attitude {
 impl Attitude {
     /// From degrees.
     pub fn from_degrees(roll_deg: f64, pitch_deg: f64) -> Self {
-        Self { roll_rad: roll_deg.to_radians(), pitch_rad: pitch_deg.to_radians() }
+        Self {
+            roll_rad: roll_deg.to_radians(),
+            pitch_rad: pitch_deg.to_radians(),
+        }
     }
 
     /// The world down direction in camera coordinates (x right, y down, z forward).
@@ -112,7 +117,10 @@ pub struct Threshold {
 
 impl Default for Threshold {
     fn default() -> Self {
-        Self { base_mm: 30.0, growth_mm_per_m2: 7.0 }
+        Self {
+            base_mm: 30.0,
+            growth_mm_per_m2: 7.0,
+        }
     }
 }
 
@@ -198,6 +206,9 @@ impl Default for DetectorConfig {
 impl DetectorConfig {
     /// The default configuration with `method`.
     pub fn with_method(method: Method) -> Self {
-        Self { method, ..Self::default() }
+        Self {
+            method,
+            ..Self::default()
+        }
     }
 }

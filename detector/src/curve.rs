@@ -60,7 +60,12 @@ impl GroundCurve {
 
     /// The curve scaled by `k` (both amplitudes multiplied).
     pub fn scaled(&self, k: f64) -> Self {
-        Self { a: self.a * k, b: self.b, c: self.c * k, d: self.d }
+        Self {
+            a: self.a * k,
+            b: self.b,
+            c: self.c * k,
+            d: self.d,
+        }
     }
 }
 
@@ -109,7 +114,10 @@ pub enum FitError {
 pub fn fit(rows: &[f64], depths: &[f64]) -> Result<CurveFit, FitError> {
     let n = rows.len().min(depths.len());
     if n < MIN_FIT_POINTS {
-        return Err(FitError::TooFewPoints { got: n, need: MIN_FIT_POINTS });
+        return Err(FitError::TooFewPoints {
+            got: n,
+            need: MIN_FIT_POINTS,
+        });
     }
     let (rows, depths) = (&rows[..n], &depths[..n]);
     let step = n.div_ceil(MAX_FIT_POINTS);
@@ -126,10 +134,20 @@ pub fn fit(rows: &[f64], depths: &[f64]) -> Result<CurveFit, FitError> {
     }
     let span = y1 - y0;
     if span <= 0.0 {
-        return Err(FitError::TooFewPoints { got: n, need: MIN_FIT_POINTS });
+        return Err(FitError::TooFewPoints {
+            got: n,
+            need: MIN_FIT_POINTS,
+        });
     }
     let scale = sum / n as f64;
-    let data = Data { rows, depths, step, y0, inv_span: 1.0 / span, inv_scale: 1.0 / scale };
+    let data = Data {
+        rows,
+        depths,
+        step,
+        y0,
+        inv_span: 1.0 / span,
+        inv_scale: 1.0 / scale,
+    };
 
     // Log-linear single-exponential guess.
     let (mut st, mut sl, mut stt, mut stl) = (0.0, 0.0, 0.0, 0.0);
@@ -143,7 +161,11 @@ pub fn fit(rows: &[f64], depths: &[f64]) -> Result<CurveFit, FitError> {
     }
     let nf = data.len() as f64;
     let den = nf * stt - st * st;
-    let slope = if den.abs() > 1e-12 { (nf * stl - st * sl) / den } else { 0.0 };
+    let slope = if den.abs() > 1e-12 {
+        (nf * stl - st * sl) / den
+    } else {
+        0.0
+    };
     let slope = slope.clamp(-MAX_EXPONENT / 2.0, MAX_EXPONENT / 2.0);
     let amp = ((sl - slope * st) / nf).exp();
 
@@ -180,7 +202,11 @@ pub fn fit(rows: &[f64], depths: &[f64]) -> Result<CurveFit, FitError> {
     if !rms_mm.is_finite() || !curve.a.is_finite() || !curve.c.is_finite() {
         return Err(FitError::NotConverged { iterations: spent });
     }
-    Ok(CurveFit { curve, rms_mm, iterations })
+    Ok(CurveFit {
+        curve,
+        rms_mm,
+        iterations,
+    })
 }
 
 struct Data<'a> {
@@ -200,7 +226,10 @@ impl Data<'_> {
     /// Normalised (t, z) of (decimated) point `i`.
     fn point(&self, i: usize) -> (f64, f64) {
         let j = i * self.step;
-        ((self.rows[j] - self.y0) * self.inv_span, self.depths[j] * self.inv_scale)
+        (
+            (self.rows[j] - self.y0) * self.inv_span,
+            self.depths[j] * self.inv_scale,
+        )
     }
 
     fn cost(&self, p: &Vector4<f64>) -> f64 {
@@ -296,7 +325,10 @@ mod tests {
 
     #[test]
     fn recovers_an_exact_double_exponential() {
-        let (rows, z) = sample(|y| 4000.0 * (-0.01 * y).exp() + 800.0 * (-0.001 * y).exp(), 480);
+        let (rows, z) = sample(
+            |y| 4000.0 * (-0.01 * y).exp() + 800.0 * (-0.001 * y).exp(),
+            480,
+        );
         let fit = fit(&rows, &z).unwrap();
         assert!(fit.rms_mm < 0.5, "rms {}", fit.rms_mm);
         for y in [0.0f64, 100.0, 479.0] {
@@ -316,7 +348,17 @@ mod tests {
 
     #[test]
     fn a_flat_profile_fits_flat() {
-        let (rows, z) = sample(|y| 2000.0 + if (y as usize) % 2 == 0 { 3.0 } else { -3.0 }, 480);
+        let (rows, z) = sample(
+            |y| {
+                2000.0
+                    + if (y as usize).is_multiple_of(2) {
+                        3.0
+                    } else {
+                        -3.0
+                    }
+            },
+            480,
+        );
         let fit = fit(&rows, &z).unwrap();
         assert!((fit.rms_mm - 3.0).abs() < 0.1, "rms {}", fit.rms_mm);
         assert!((fit.curve.eval(0.0) - 2000.0).abs() < 2.0);
@@ -333,8 +375,14 @@ mod tests {
 
     #[test]
     fn fails_cleanly() {
-        assert!(matches!(fit(&[1.0; 3], &[1.0; 3]), Err(FitError::TooFewPoints { .. })));
-        assert!(matches!(fit(&[5.0; 20], &[1.0; 20]), Err(FitError::TooFewPoints { .. })));
+        assert!(matches!(
+            fit(&[1.0; 3], &[1.0; 3]),
+            Err(FitError::TooFewPoints { .. })
+        ));
+        assert!(matches!(
+            fit(&[5.0; 20], &[1.0; 20]),
+            Err(FitError::TooFewPoints { .. })
+        ));
         let rows: Vec<f64> = (0..20).map(f64::from).collect();
         let mut z = vec![1000.0; 20];
         z[3] = f64::NAN;

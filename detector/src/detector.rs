@@ -62,16 +62,26 @@ impl Detector {
     /// A detector for `config`.
     pub fn new(config: DetectorConfig) -> Result<Self, ConfigError> {
         let th = &config.threshold;
-        if !(th.base_mm.is_finite() && th.base_mm > 0.0 && th.growth_mm_per_m2.is_finite() && th.growth_mm_per_m2 >= 0.0) {
+        if !(th.base_mm.is_finite()
+            && th.base_mm > 0.0
+            && th.growth_mm_per_m2.is_finite()
+            && th.growth_mm_per_m2 >= 0.0)
+        {
             return Err(ConfigError::Invalid(format!("threshold {th:?}")));
         }
         if config.max_depth_mm == 0 {
             return Err(ConfigError::Invalid("max_depth_mm = 0".into()));
         }
         if !(config.histogram_bin_mm.is_finite() && config.histogram_bin_mm >= 1.0) {
-            return Err(ConfigError::Invalid(format!("histogram_bin_mm {}", config.histogram_bin_mm)));
+            return Err(ConfigError::Invalid(format!(
+                "histogram_bin_mm {}",
+                config.histogram_bin_mm
+            )));
         }
-        if !(config.a3_step_deg.is_finite() && config.a3_step_deg > 0.0 && config.a3_max_deg.is_finite()) {
+        if !(config.a3_step_deg.is_finite()
+            && config.a3_step_deg > 0.0
+            && config.a3_max_deg.is_finite())
+        {
             return Err(ConfigError::Invalid("a3 angle set".into()));
         }
         if config.method == Method::A1 && config.calibration.is_none() {
@@ -114,7 +124,11 @@ impl Detector {
 
     /// Runs `lz-attitude` (whatever the configured method) with the vehicle's attitude at
     /// capture time.
-    pub fn detect_with_attitude(&mut self, frame: &DepthFrame<'_>, attitude: Attitude) -> &DetectionResult {
+    pub fn detect_with_attitude(
+        &mut self,
+        frame: &DepthFrame<'_>,
+        attitude: Attitude,
+    ) -> &DetectionResult {
         self.attitude = attitude;
         self.run(frame, Method::LzAttitude)
     }
@@ -197,15 +211,27 @@ impl Detector {
             },
         };
         let counts = match &model {
-            Model::Rows(map) => {
-                classify::classify(frame, map, &self.stage.lo, &self.stage.hi, cfg.max_depth_mm, &mut r.mask)
-            }
+            Model::Rows(map) => classify::classify(
+                frame,
+                map,
+                &self.stage.lo,
+                &self.stage.hi,
+                cfg.max_depth_mm,
+                &mut r.mask,
+            ),
             Model::Classified(c) => *c,
-            Model::None => Counts { valid: classify::all_unknown(frame, cfg.max_depth_mm, &mut r.mask), obstacle: 0 },
+            Model::None => Counts {
+                valid: classify::all_unknown(frame, cfg.max_depth_mm, &mut r.mask),
+                obstacle: 0,
+            },
         };
         let total = (w * h).max(1) as f64;
         r.valid_fraction = counts.valid as f64 / total;
-        r.obstacle_fraction = if counts.valid > 0 { counts.obstacle as f64 / counts.valid as f64 } else { 0.0 };
+        r.obstacle_fraction = if counts.valid > 0 {
+            counts.obstacle as f64 / counts.valid as f64
+        } else {
+            0.0
+        };
 
         let classified = !matches!(model, Model::None);
         if classified {
@@ -215,21 +241,26 @@ impl Detector {
             r.largest_obstacle_m2 = self.components.largest_m2;
             self.landing.begin(frame, &r.mask);
             let landing = &mut self.landing;
-            self.components.for_each_significant_run(|v, u0, u1| landing.block_run(w, v, u0, u1));
+            self.components
+                .for_each_significant_run(|v, u0, u1| landing.block_run(w, v, u0, u1));
             let radius = 0.5 * (cfg.footprint_m + cfg.footprint_margin_m);
             r.landing_point = self.landing.finish(frame, radius);
         }
-        let (verdict, reason) = if r.valid_fraction < cfg.min_valid_fraction || counts.valid < cfg.min_valid_pixels {
-            (Verdict::Unknown, Reason::TooFewReadings)
-        } else if !classified {
-            (Verdict::Unknown, Reason::FitFailed)
-        } else if r.fit_rms_mm.is_some_and(|e| !(e <= cfg.max_fit_rms_mm)) {
-            (Verdict::Unknown, Reason::FitUntrusted)
-        } else if r.obstacles > 0 {
-            (Verdict::Unsafe, Reason::Obstacle)
-        } else {
-            (Verdict::Safe, Reason::Clear)
-        };
+        let (verdict, reason) =
+            if r.valid_fraction < cfg.min_valid_fraction || counts.valid < cfg.min_valid_pixels {
+                (Verdict::Unknown, Reason::TooFewReadings)
+            } else if !classified {
+                (Verdict::Unknown, Reason::FitFailed)
+            } else if r
+                .fit_rms_mm
+                .is_some_and(|e| e.is_nan() || e > cfg.max_fit_rms_mm)
+            {
+                (Verdict::Unknown, Reason::FitUntrusted)
+            } else if r.obstacles > 0 {
+                (Verdict::Unsafe, Reason::Obstacle)
+            } else {
+                (Verdict::Safe, Reason::Clear)
+            };
         r.verdict = verdict;
         r.reason = reason;
         &self.result
@@ -269,10 +300,8 @@ fn curve_model(
 }
 
 impl Detector {
-    /// Envelope, counts, filtered envelope, kept rows and expected depth of the last curve
-    /// fit (diagnostics).
-    pub fn debug_stage(&self) -> (&[u16], &[u32], &[f64], &[bool], &[f64]) {
-        let s = &self.stage;
-        (&s.env, &s.count, &s.filtered, &s.keep, &s.expected)
+    /// The envelope, kept rows and expected depths of the last curve fit (diagnostics).
+    pub fn curve_stage(&self) -> &CurveStage {
+        &self.stage
     }
 }

@@ -8,14 +8,25 @@ use crate::rotate::RowMap;
 /// (0 when the row has none) and `count[r]` with its number of valid readings. Plain rows use
 /// every pixel; rotated rows every second pixel of every second image row. Both slices
 /// must hold `map.rows()` entries.
-pub fn row_envelope(frame: &DepthFrame<'_>, map: &RowMap, max_mm: u16, env: &mut [u16], count: &mut [u32]) {
+pub fn row_envelope(
+    frame: &DepthFrame<'_>,
+    map: &RowMap,
+    max_mm: u16,
+    env: &mut [u16],
+    count: &mut [u32],
+) {
     let rows = map.rows();
     let env = &mut env[..rows];
     let count = &mut count[..rows];
     env.fill(0);
     count.fill(0);
     if map.is_identity() {
-        for (v, (e, n)) in env.iter_mut().zip(count.iter_mut()).enumerate().take(frame.height()) {
+        for (v, (e, n)) in env
+            .iter_mut()
+            .zip(count.iter_mut())
+            .enumerate()
+            .take(frame.height())
+        {
             let mut m = 0u16;
             let mut c = 0u32;
             for &d in frame.row(v) {

@@ -96,12 +96,20 @@ pub struct RocPoint {
 }
 
 /// Runs `confusion_at` for every threshold and returns the ROC points in threshold order.
-pub fn roc_sweep(thresholds: &[f64], mut confusion_at: impl FnMut(f64) -> Confusion) -> Vec<RocPoint> {
+pub fn roc_sweep(
+    thresholds: &[f64],
+    mut confusion_at: impl FnMut(f64) -> Confusion,
+) -> Vec<RocPoint> {
     thresholds
         .iter()
         .map(|&t| {
             let c = confusion_at(t);
-            RocPoint { threshold: t, fdr: c.false_detection_rate(), tdr: c.true_detection_rate(), accuracy: c.accuracy() }
+            RocPoint {
+                threshold: t,
+                fdr: c.false_detection_rate(),
+                tdr: c.true_detection_rate(),
+                accuracy: c.accuracy(),
+            }
         })
         .collect()
 }
@@ -109,12 +117,17 @@ pub fn roc_sweep(thresholds: &[f64], mut confusion_at: impl FnMut(f64) -> Confus
 /// Area under the ROC by the trapezoid rule over the points sorted by FDR, closed with
 /// (0, 0) and (1, 1). Points with NaN rates are skipped.
 pub fn auc(points: &[RocPoint]) -> f64 {
-    let mut pts: Vec<(f64, f64)> =
-        points.iter().filter(|p| p.fdr.is_finite() && p.tdr.is_finite()).map(|p| (p.fdr, p.tdr)).collect();
+    let mut pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.fdr.is_finite() && p.tdr.is_finite())
+        .map(|p| (p.fdr, p.tdr))
+        .collect();
     pts.push((0.0, 0.0));
     pts.push((1.0, 1.0));
     pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    pts.windows(2).map(|w| (w[1].0 - w[0].0) * (w[1].1 + w[0].1) / 2.0).sum()
+    pts.windows(2)
+        .map(|w| (w[1].0 - w[0].0) * (w[1].1 + w[0].1) / 2.0)
+        .sum()
 }
 
 #[cfg(test)]
@@ -127,7 +140,16 @@ mod tests {
         let labels = [GROUND, GROUND, GROUND, GROUND, OBSTACLE, OBSTACLE, UNKNOWN];
         let pred = [GROUND, GROUND, GROUND, UNKNOWN, GROUND, OBSTACLE, GROUND];
         let c = Confusion::from_masks(&pred, &labels);
-        assert_eq!(c, Confusion { tp: 3, fn_: 1, fp: 1, tn: 1, unknown: 1 });
+        assert_eq!(
+            c,
+            Confusion {
+                tp: 3,
+                fn_: 1,
+                fp: 1,
+                tn: 1,
+                unknown: 1
+            }
+        );
         assert_eq!(c.true_detection_rate(), 0.75);
         assert_eq!(c.false_detection_rate(), 0.5);
         assert!((c.accuracy() - 4.0 / 6.0).abs() < 1e-12);
@@ -135,7 +157,12 @@ mod tests {
 
     #[test]
     fn auc_of_perfect_diagonal_and_step() {
-        let p = |fdr, tdr| RocPoint { threshold: 0.0, fdr, tdr, accuracy: 0.0 };
+        let p = |fdr, tdr| RocPoint {
+            threshold: 0.0,
+            fdr,
+            tdr,
+            accuracy: 0.0,
+        };
         assert!((auc(&[p(0.0, 1.0)]) - 1.0).abs() < 1e-12);
         assert!((auc(&[p(0.5, 0.5)]) - 0.5).abs() < 1e-12);
         assert!((auc(&[p(0.2, 0.8)]) - (0.2 * 0.4 + 0.8 * 0.9)).abs() < 1e-12);

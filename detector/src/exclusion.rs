@@ -52,7 +52,12 @@ fn jump(th: &Threshold, z: f64) -> f64 {
 
 /// Marks in `keep` the rows of `filtered` (NaN = invalid) the curve is fitted to. `order` is
 /// scratch. Allocates nothing once `order` has capacity for every row.
-pub fn select_rows(filtered: &[f64], th: &Threshold, keep: &mut [bool], order: &mut Vec<usize>) -> Exclusions {
+pub fn select_rows(
+    filtered: &[f64],
+    th: &Threshold,
+    keep: &mut [bool],
+    order: &mut Vec<usize>,
+) -> Exclusions {
     let n = filtered.len();
     let keep = &mut keep[..n];
     let mut ex = Exclusions::default();
@@ -135,7 +140,11 @@ pub fn select_rows(filtered: &[f64], th: &Threshold, keep: &mut [bool], order: &
     let tol = 0.5 * th.at(filtered[peak]);
     let below = (peak + 1..n).filter(|&r| keep[r]).nth(PEAK_SLOPE_ROWS);
     let rising = below.is_some_and(|r| filtered[peak] - filtered[r] > tol);
-    let floor = if rising { filtered[peak] } else { filtered[peak] - tol };
+    let floor = if rising {
+        filtered[peak]
+    } else {
+        filtered[peak] - tol
+    };
     let cut = if rising {
         peak.checked_sub(1)
     } else {
@@ -198,7 +207,13 @@ mod tests {
         // rows 0..30 a wall at 3000; rows 30..100 ground as a forward camera sees it,
         // z = 1/(1/4000 + 2.5e-6·(row − 30)) (40 mm/row at 4 m, falling to 2.4 m).
         let e: Vec<f64> = (0..100)
-            .map(|i| if i < 30 { 3000.0 } else { 1.0 / (1.0 / 4000.0 + 2.5e-6 * (i - 30) as f64) })
+            .map(|i| {
+                if i < 30 {
+                    3000.0
+                } else {
+                    1.0 / (1.0 / 4000.0 + 2.5e-6 * (i - 30) as f64)
+                }
+            })
             .collect();
         let (keep, ex) = run(&e);
         assert!(keep[..30].iter().all(|&k| !k));
@@ -208,7 +223,15 @@ mod tests {
 
     #[test]
     fn row_covering_beam_is_excluded() {
-        let e: Vec<f64> = (0..100).map(|i| if (40..50).contains(&i) { 1200.0 } else { 2000.0 }).collect();
+        let e: Vec<f64> = (0..100)
+            .map(|i| {
+                if (40..50).contains(&i) {
+                    1200.0
+                } else {
+                    2000.0
+                }
+            })
+            .collect();
         let (keep, ex) = run(&e);
         assert!(keep[40..50].iter().all(|&k| !k));
         // The span derivative may take up to JUMP_SPAN ground rows on each side with it.
@@ -219,7 +242,15 @@ mod tests {
 
     #[test]
     fn pit_rows_are_excluded() {
-        let e: Vec<f64> = (0..100).map(|i| if (40..50).contains(&i) { 2600.0 } else { 2000.0 }).collect();
+        let e: Vec<f64> = (0..100)
+            .map(|i| {
+                if (40..50).contains(&i) {
+                    2600.0
+                } else {
+                    2000.0
+                }
+            })
+            .collect();
         let (keep, _) = run(&e);
         assert!(keep[40..50].iter().all(|&k| !k));
         assert!(keep[..40 - JUMP_SPAN].iter().all(|&k| k));
@@ -229,7 +260,9 @@ mod tests {
     #[test]
     fn bottom_object_loses_to_the_longer_ground() {
         // rows 80..100 (bottom) covered by an object at 1000, ground 2000 above.
-        let e: Vec<f64> = (0..100).map(|i| if i >= 80 { 1000.0 } else { 2000.0 }).collect();
+        let e: Vec<f64> = (0..100)
+            .map(|i| if i >= 80 { 1000.0 } else { 2000.0 })
+            .collect();
         let (keep, ex) = run(&e);
         assert!(keep[80..].iter().all(|&k| !k));
         assert_eq!(ex.kept, 80);

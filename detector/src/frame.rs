@@ -23,7 +23,12 @@ pub struct Intrinsics {
 impl Intrinsics {
     /// The Kinect v1 depth camera at 640×480: f = 580 px, principal point (319.5, 239.5).
     pub fn kinect_640x480() -> Self {
-        Self { fx: 580.0, fy: 580.0, cx: 319.5, cy: 239.5 }
+        Self {
+            fx: 580.0,
+            fy: 580.0,
+            cx: 319.5,
+            cy: 239.5,
+        }
     }
 
     /// Kinect-like intrinsics scaled to an image of `width`×`height` (f = 580 px per 640 px of
@@ -110,14 +115,24 @@ impl<'a> DepthFrame<'a> {
         if width == 0 || height == 0 {
             return Err(FrameError::Empty { width, height });
         }
-        let expected = width.checked_mul(height).unwrap_or(usize::MAX);
+        let expected = width.saturating_mul(height);
         if data.len() != expected {
-            return Err(FrameError::SizeMismatch { len: data.len(), width, height, expected });
+            return Err(FrameError::SizeMismatch {
+                len: data.len(),
+                width,
+                height,
+                expected,
+            });
         }
         if !intrinsics.is_valid() {
             return Err(FrameError::BadIntrinsics(intrinsics));
         }
-        Ok(Self { data, width, height, intrinsics })
+        Ok(Self {
+            data,
+            width,
+            height,
+            intrinsics,
+        })
     }
 
     /// Width in pixels.

@@ -57,7 +57,10 @@ pub struct DepthImage {
 /// Reads a 16-bit grayscale PNG file whose values are `units_per_m` per metre (1000 for
 /// millimetres, 5000 for TUM RGB-D) and converts it to millimetres (rounded, saturating).
 pub fn read_depth_png(path: &Path, units_per_m: f64) -> Result<DepthImage, IoError> {
-    let bytes = fs::read(path).map_err(|source| IoError::File { path: path.display().to_string(), source })?;
+    let bytes = fs::read(path).map_err(|source| IoError::File {
+        path: path.display().to_string(),
+        source,
+    })?;
     decode_depth_png(&bytes, units_per_m)
 }
 
@@ -68,19 +71,31 @@ pub fn decode_depth_png(bytes: &[u8], units_per_m: f64) -> Result<DepthImage, Io
     }
     let mut decoder = png::Decoder::new(BufReader::new(Cursor::new(bytes)));
     decoder.set_transformations(png::Transformations::IDENTITY);
-    let mut reader = decoder.read_info().map_err(|e| IoError::NotPng(e.to_string()))?;
+    let mut reader = decoder
+        .read_info()
+        .map_err(|e| IoError::NotPng(e.to_string()))?;
     let info = reader.info();
     let (w, h) = (info.width, info.height);
     let (color, bits) = (info.color_type, info.bit_depth);
     if w == 0 || h == 0 {
-        return Err(IoError::Empty { width: w, height: h });
+        return Err(IoError::Empty {
+            width: w,
+            height: h,
+        });
     }
     if color != png::ColorType::Grayscale || bits != png::BitDepth::Sixteen {
-        return Err(IoError::Format { bits: bits as u8, color: format!("{color:?}").to_lowercase() });
+        return Err(IoError::Format {
+            bits: bits as u8,
+            color: format!("{color:?}").to_lowercase(),
+        });
     }
-    let size = reader.output_buffer_size().ok_or_else(|| IoError::NotPng("image too large".into()))?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| IoError::NotPng("image too large".into()))?;
     let mut buf = vec![0u8; size];
-    let out = reader.next_frame(&mut buf).map_err(|e| IoError::NotPng(e.to_string()))?;
+    let out = reader
+        .next_frame(&mut buf)
+        .map_err(|e| IoError::NotPng(e.to_string()))?;
     let (width, height) = (out.width as usize, out.height as usize);
     let k = 1000.0 / units_per_m;
     let identity = (k - 1.0).abs() < 1e-12;
@@ -88,52 +103,112 @@ pub fn decode_depth_png(bytes: &[u8], units_per_m: f64) -> Result<DepthImage, Io
     for row in buf.chunks(out.line_size).take(height) {
         for px in row.chunks_exact(2).take(width) {
             let raw = u16::from_be_bytes([px[0], px[1]]);
-            data.push(if identity { raw } else { (f64::from(raw) * k).round().min(65535.0) as u16 });
+            data.push(if identity {
+                raw
+            } else {
+                (f64::from(raw) * k).round().min(65535.0) as u16
+            });
         }
     }
-    Ok(DepthImage { width, height, data })
+    Ok(DepthImage {
+        width,
+        height,
+        data,
+    })
 }
 
-fn write_png(path: &Path, w: usize, h: usize, color: png::ColorType, depth: png::BitDepth, bytes: &[u8]) -> Result<(), IoError> {
-    let file_err = |source| IoError::File { path: path.display().to_string(), source };
+fn write_png(
+    path: &Path,
+    w: usize,
+    h: usize,
+    color: png::ColorType,
+    depth: png::BitDepth,
+    bytes: &[u8],
+) -> Result<(), IoError> {
+    let file_err = |source| IoError::File {
+        path: path.display().to_string(),
+        source,
+    };
     let tmp = path.with_extension("png.tmp");
     {
         let f = fs::File::create(&tmp).map_err(file_err)?;
         let mut enc = png::Encoder::new(BufWriter::new(f), w as u32, h as u32);
         enc.set_color(color);
         enc.set_depth(depth);
-        let mut wr = enc.write_header().map_err(|e| IoError::Encode(e.to_string()))?;
-        wr.write_image_data(bytes).map_err(|e| IoError::Encode(e.to_string()))?;
+        let mut wr = enc
+            .write_header()
+            .map_err(|e| IoError::Encode(e.to_string()))?;
+        wr.write_image_data(bytes)
+            .map_err(|e| IoError::Encode(e.to_string()))?;
         wr.finish().map_err(|e| IoError::Encode(e.to_string()))?;
     }
     fs::rename(&tmp, path).map_err(file_err)
 }
 
 /// Writes an 8-bit grayscale mask PNG (written to a temporary name, then renamed).
-pub fn write_mask_png(path: &Path, width: usize, height: usize, mask: &[u8]) -> Result<(), IoError> {
-    write_png(path, width, height, png::ColorType::Grayscale, png::BitDepth::Eight, &mask[..width * height])
+pub fn write_mask_png(
+    path: &Path,
+    width: usize,
+    height: usize,
+    mask: &[u8],
+) -> Result<(), IoError> {
+    write_png(
+        path,
+        width,
+        height,
+        png::ColorType::Grayscale,
+        png::BitDepth::Eight,
+        &mask[..width * height],
+    )
 }
 
 /// Writes a 16-bit grayscale depth PNG in millimetres (temporary name, then renamed).
-pub fn write_depth_png(path: &Path, width: usize, height: usize, depth: &[u16]) -> Result<(), IoError> {
-    let bytes: Vec<u8> = depth[..width * height].iter().flat_map(|d| d.to_be_bytes()).collect();
-    write_png(path, width, height, png::ColorType::Grayscale, png::BitDepth::Sixteen, &bytes)
+pub fn write_depth_png(
+    path: &Path,
+    width: usize,
+    height: usize,
+    depth: &[u16],
+) -> Result<(), IoError> {
+    let bytes: Vec<u8> = depth[..width * height]
+        .iter()
+        .flat_map(|d| d.to_be_bytes())
+        .collect();
+    write_png(
+        path,
+        width,
+        height,
+        png::ColorType::Grayscale,
+        png::BitDepth::Sixteen,
+        &bytes,
+    )
 }
 
 /// Reads an 8-bit grayscale PNG (labels, masks).
 pub fn read_mask_png(path: &Path) -> Result<(usize, usize, Vec<u8>), IoError> {
-    let bytes = fs::read(path).map_err(|source| IoError::File { path: path.display().to_string(), source })?;
+    let bytes = fs::read(path).map_err(|source| IoError::File {
+        path: path.display().to_string(),
+        source,
+    })?;
     let mut decoder = png::Decoder::new(BufReader::new(Cursor::new(&bytes[..])));
     decoder.set_transformations(png::Transformations::IDENTITY);
-    let mut reader = decoder.read_info().map_err(|e| IoError::NotPng(e.to_string()))?;
+    let mut reader = decoder
+        .read_info()
+        .map_err(|e| IoError::NotPng(e.to_string()))?;
     let info = reader.info();
     let (color, bits) = (info.color_type, info.bit_depth);
     if color != png::ColorType::Grayscale || bits != png::BitDepth::Eight {
-        return Err(IoError::Format { bits: bits as u8, color: format!("{color:?}").to_lowercase() });
+        return Err(IoError::Format {
+            bits: bits as u8,
+            color: format!("{color:?}").to_lowercase(),
+        });
     }
-    let size = reader.output_buffer_size().ok_or_else(|| IoError::NotPng("image too large".into()))?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| IoError::NotPng("image too large".into()))?;
     let mut buf = vec![0u8; size];
-    let out = reader.next_frame(&mut buf).map_err(|e| IoError::NotPng(e.to_string()))?;
+    let out = reader
+        .next_frame(&mut buf)
+        .map_err(|e| IoError::NotPng(e.to_string()))?;
     let (w, h) = (out.width as usize, out.height as usize);
     let mut data = Vec::with_capacity(w * h);
     for row in buf.chunks(out.line_size).take(h) {
@@ -151,9 +226,15 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("d.png");
         write_depth_png(&p, 3, 2, &[0, 1000, 5000, 65535, 2, 3]).unwrap();
-        assert_eq!(read_depth_png(&p, 1000.0).unwrap().data, vec![0, 1000, 5000, 65535, 2, 3]);
+        assert_eq!(
+            read_depth_png(&p, 1000.0).unwrap().data,
+            vec![0, 1000, 5000, 65535, 2, 3]
+        );
         // TUM: 5000 units per metre → 1000 units = 200 mm.
-        assert_eq!(read_depth_png(&p, 5000.0).unwrap().data, vec![0, 200, 1000, 13107, 0, 1]);
+        assert_eq!(
+            read_depth_png(&p, 5000.0).unwrap().data,
+            vec![0, 200, 1000, 13107, 0, 1]
+        );
         assert!(matches!(read_depth_png(&p, 0.0), Err(IoError::BadScale(_))));
     }
 
@@ -162,8 +243,14 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("m.png");
         write_mask_png(&p, 2, 2, &[0, 128, 255, 0]).unwrap();
-        assert!(matches!(read_depth_png(&p, 1000.0), Err(IoError::Format { bits: 8, .. })));
+        assert!(matches!(
+            read_depth_png(&p, 1000.0),
+            Err(IoError::Format { bits: 8, .. })
+        ));
         assert_eq!(read_mask_png(&p).unwrap().2, vec![0, 128, 255, 0]);
-        assert!(matches!(decode_depth_png(b"not a png", 1000.0), Err(IoError::NotPng(_))));
+        assert!(matches!(
+            decode_depth_png(b"not a png", 1000.0),
+            Err(IoError::NotPng(_))
+        ));
     }
 }

@@ -100,7 +100,8 @@ impl LandingSearch {
         // Larger than any squared distance on the grid, and exact in f64.
         let big = ((gw + gh) * (gw + gh)) as f64 + 1.0;
         self.dist.clear();
-        self.dist.extend(self.blocked.iter().map(|&b| if b { 0.0 } else { big }));
+        self.dist
+            .extend(self.blocked.iter().map(|&b| if b { 0.0 } else { big }));
         let m = gw.max(gh);
         self.f.resize(m, 0.0);
         self.d.resize(m, 0.0);
@@ -131,7 +132,10 @@ impl LandingSearch {
             let u = ((bx * BLOCK) as f64 + (BLOCK as f64 - 1.0) / 2.0).min(w as f64 - 1.0);
             let v = ((by * BLOCK) as f64 + (BLOCK as f64 - 1.0) / 2.0).min(h as f64 - 1.0);
             let to_obstacle = self.dist[i].sqrt() * BLOCK as f64 - BLOCK as f64 / 2.0;
-            let to_border = (u + 0.5).min(w as f64 - u - 0.5).min(v + 0.5).min(h as f64 - v - 0.5);
+            let to_border = (u + 0.5)
+                .min(w as f64 - u - 0.5)
+                .min(v + 0.5)
+                .min(h as f64 - v - 0.5);
             let r_px = to_obstacle.min(to_border).max(0.0);
             let z = self.zsum[i] as f64 / f64::from(self.zcnt[i]) * 1e-3;
             let r_m = r_px * z / k.fx.max(k.fy);
@@ -159,7 +163,8 @@ fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
     z[0] = f64::NEG_INFINITY;
     z[1] = f64::INFINITY;
     for q in 1..n {
-        let para = |p: usize| (f[q] + (q * q) as f64 - f[p] - (p * p) as f64) / (2.0 * (q - p) as f64);
+        let para =
+            |p: usize| (f[q] + (q * q) as f64 - f[p] - (p * p) as f64) / (2.0 * (q - p) as f64);
         let mut s = para(v[k]);
         // z[0] = −∞ stops the loop at k = 0.
         while s <= z[k] {
@@ -202,7 +207,12 @@ mod tests {
     fn clear_view_lands_in_the_middle_and_an_obstacle_pushes_it_away() {
         let (w, h) = (64usize, 48usize);
         let data = vec![2000u16; w * h];
-        let k = Intrinsics { fx: 50.0, fy: 50.0, cx: 31.5, cy: 23.5 };
+        let k = Intrinsics {
+            fx: 50.0,
+            fy: 50.0,
+            cx: 31.5,
+            cy: 23.5,
+        };
         let f = DepthFrame::new(&data, w, h, k).unwrap();
         let mut mask = vec![GROUND; w * h];
         let mut s = LandingSearch::default();

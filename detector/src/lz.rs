@@ -23,9 +23,13 @@ pub fn search_roll(scorer: &mut RollScorer, frame: &DepthFrame<'_>, cfg: &Detect
     if scorer.samples() == 0 {
         return 0.0;
     }
-    let coarse = scorer.best_of(angles(-90.0, 84.0, 6.0)).map_or(0.0, |b| b.0);
+    let coarse = scorer
+        .best_of(angles(-90.0, 84.0, 6.0))
+        .map_or(0.0, |b| b.0);
     scorer.prepare(frame, FINE_STRIDE, cfg.histogram_bin_mm, cfg.max_depth_mm);
-    let fine = scorer.best_of(angles(coarse - 5.0, coarse + 5.0, 1.0)).map_or(coarse, |b| b.0);
+    let fine = scorer
+        .best_of(angles(coarse - 5.0, coarse + 5.0, 1.0))
+        .map_or(coarse, |b| b.0);
     wrap(scorer.refine(fine, 1.0))
 }
 
@@ -50,7 +54,11 @@ pub fn attitude_map(att: &Attitude, k: &Intrinsics, width: usize, height: usize)
         return RowMap::identity(width, height);
     }
     let (gx, gy) = (gx / norm, gy / norm);
-    let (theta, flipped) = if gy >= 0.0 { ((-gx).atan2(gy), false) } else { (gx.atan2(-gy), true) };
+    let (theta, flipped) = if gy >= 0.0 {
+        ((-gx).atan2(gy), false)
+    } else {
+        (gx.atan2(-gy), true)
+    };
     RowMap::new(theta, flipped, width, height, k.cx, k.cy)
 }
 

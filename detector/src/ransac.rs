@@ -39,7 +39,8 @@ impl Ransac {
             for u in (STRIDE / 2..frame.width()).step_by(STRIDE) {
                 let d = frame.get(u, v);
                 if d != 0 && d <= cfg.max_depth_mm {
-                    self.pts.push(k.back_project(u as f64, v as f64, f64::from(d) * 1e-3));
+                    self.pts
+                        .push(k.back_project(u as f64, v as f64, f64::from(d) * 1e-3));
                 }
             }
         }
@@ -57,7 +58,11 @@ impl Ransac {
             if i == j || j == l || i == l {
                 continue;
             }
-            let (a, b, c) = (Vector3::from(self.pts[i]), Vector3::from(self.pts[j]), Vector3::from(self.pts[l]));
+            let (a, b, c) = (
+                Vector3::from(self.pts[i]),
+                Vector3::from(self.pts[j]),
+                Vector3::from(self.pts[l]),
+            );
             let nrm = (b - a).cross(&(c - a));
             let len = nrm.norm();
             if len < 1e-9 {
@@ -118,16 +123,27 @@ impl Ransac {
                 cnt += 1;
             }
         }
-        let rms = if cnt > 0 { (ss / cnt as f64).sqrt() * 1e3 } else { f64::NAN };
+        let rms = if cnt > 0 {
+            (ss / cnt as f64).sqrt() * 1e3
+        } else {
+            f64::NAN
+        };
         Some(([nrm[0], nrm[1], nrm[2], d], rms))
     }
 
     /// Classifies every pixel against `plane` into `mask`; returns (valid, obstacle) counts.
-    pub fn classify(&mut self, frame: &DepthFrame<'_>, cfg: &DetectorConfig, plane: &[f64; 4], mask: &mut [u8]) -> (usize, usize) {
+    pub fn classify(
+        &mut self,
+        frame: &DepthFrame<'_>,
+        cfg: &DetectorConfig,
+        plane: &[f64; 4],
+        mask: &mut [u8],
+    ) -> (usize, usize) {
         let k = *frame.intrinsics();
         let w = frame.width();
         self.xs.clear();
-        self.xs.extend((0..w).map(|u| plane[0] * (u as f64 - k.cx) / k.fx));
+        self.xs
+            .extend((0..w).map(|u| plane[0] * (u as f64 - k.cx) / k.fx));
         let (mut valid, mut obst) = (0, 0);
         for v in 0..frame.height() {
             let by = plane[1] * (v as f64 - k.cy) / k.fy + plane[2];

@@ -49,7 +49,16 @@ impl RowMap {
             hi = hi.max(r);
         }
         let rows = ((hi - lo) + 0.5).floor() as usize + 1;
-        let mut m = Self { theta, flipped: false, a, b, off: -lo, cx, cy, rows };
+        let mut m = Self {
+            theta,
+            flipped: false,
+            a,
+            b,
+            off: -lo,
+            cx,
+            cy,
+            rows,
+        };
         if flipped {
             m.a = -m.a;
             m.b = -m.b;
@@ -100,7 +109,10 @@ impl RowMap {
     /// `((start + u·step).max(0) >> 16).min(rows − 1)`.
     pub fn fixed_point_row(&self, v: usize) -> (i64, i64) {
         let start = self.rho(0.0, v as f64) + 0.5;
-        ((start * 65536.0).round() as i64, (self.a * 65536.0).round() as i64)
+        (
+            (start * 65536.0).round() as i64,
+            (self.a * 65536.0).round() as i64,
+        )
     }
 }
 

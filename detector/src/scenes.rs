@@ -24,20 +24,42 @@ pub const DOWN_HEIGHT_M: f64 = 2.0;
 
 fn down(roll_deg: f64, pitch_deg: f64) -> (Scene, Attitude) {
     let att = Attitude::from_degrees(roll_deg, pitch_deg);
-    (Scene::new(CameraPose::down_facing(DOWN_HEIGHT_M, att.roll_rad, att.pitch_rad)), att)
+    (
+        Scene::new(CameraPose::down_facing(
+            DOWN_HEIGHT_M,
+            att.roll_rad,
+            att.pitch_rad,
+        )),
+        att,
+    )
 }
 
-fn named(name: &'static str, (scene, attitude): (Scene, Attitude), has_obstacle: bool) -> NamedScene {
-    NamedScene { name, scene, attitude, has_obstacle }
+fn named(
+    name: &'static str,
+    (scene, attitude): (Scene, Attitude),
+    has_obstacle: bool,
+) -> NamedScene {
+    NamedScene {
+        name,
+        scene,
+        attitude,
+        has_obstacle,
+    }
 }
 
 /// A chair: seat at 0.45 m, four legs, a back.
 fn chair(scene: Scene, x: f64, y: f64) -> Scene {
-    let mut s = scene.with(Shape::Box { min: [x - 0.22, y - 0.22, 0.42], max: [x + 0.22, y + 0.22, 0.47] });
+    let mut s = scene.with(Shape::Box {
+        min: [x - 0.22, y - 0.22, 0.42],
+        max: [x + 0.22, y + 0.22, 0.47],
+    });
     for (dx, dy) in [(-0.2, -0.2), (-0.2, 0.2), (0.2, -0.2), (0.2, 0.2)] {
         s = s.with(Shape::block(x + dx, y + dy, 0.03, 0.03, 0.42));
     }
-    s.with(Shape::Box { min: [x + 0.2, y - 0.22, 0.47], max: [x + 0.24, y + 0.22, 0.9] })
+    s.with(Shape::Box {
+        min: [x + 0.2, y - 0.22, 0.47],
+        max: [x + 0.24, y + 0.22, 0.9],
+    })
 }
 
 /// Ground-only down-facing views at roll/pitch up to ±15°.
@@ -52,7 +74,15 @@ pub fn down_ground() -> Vec<NamedScene> {
         named("roll -15 pitch -15", down(-15.0, -15.0), false),
         {
             let (s, a) = down(5.0, 3.0);
-            named("level, specular holes", (s.with_hole(200.0, 150.0, 40.0).with_hole(450.0, 330.0, 25.0), a), false)
+            named(
+                "level, specular holes",
+                (
+                    s.with_hole(200.0, 150.0, 40.0)
+                        .with_hole(450.0, 330.0, 25.0),
+                    a,
+                ),
+                false,
+            )
         },
     ]
 }
@@ -61,37 +91,87 @@ pub fn down_ground() -> Vec<NamedScene> {
 pub fn down_obstacles() -> Vec<NamedScene> {
     let with = |(s, a): (Scene, Attitude), f: &dyn Fn(Scene) -> Scene| (f(s), a);
     vec![
-        named("desk edge", with(down(3.0, -4.0), &|s| s.with(Shape::block(0.9, 0.0, 1.6, 3.0, 0.75))), true),
+        named(
+            "desk edge",
+            with(down(3.0, -4.0), &|s| {
+                s.with(Shape::block(0.9, 0.0, 1.6, 3.0, 0.75))
+            }),
+            true,
+        ),
         named(
             "cone",
-            with(down(-4.0, 6.0), &|s| s.with(Shape::Cone { center: [0.25, -0.3], radius: 0.12, height: 0.3 })),
+            with(down(-4.0, 6.0), &|s| {
+                s.with(Shape::Cone {
+                    center: [0.25, -0.3],
+                    radius: 0.12,
+                    height: 0.3,
+                })
+            }),
             true,
         ),
         named(
             "crowded desk + chair",
-            with(down(6.0, 5.0), &|s| chair(s.with(Shape::block(-0.8, 0.6, 1.2, 0.8, 0.75)), 0.35, -0.4)),
+            with(down(6.0, 5.0), &|s| {
+                chair(s.with(Shape::block(-0.8, 0.6, 1.2, 0.8, 0.75)), 0.35, -0.4)
+            }),
             true,
         ),
         named(
             "beam across the view",
-            with(down(0.0, 8.0), &|s| s.with(Shape::Box { min: [-0.06, -6.0, 0.9], max: [0.06, 6.0, 1.0] })),
+            with(down(0.0, 8.0), &|s| {
+                s.with(Shape::Box {
+                    min: [-0.06, -6.0, 0.9],
+                    max: [0.06, 6.0, 1.0],
+                })
+            }),
             true,
         ),
         named(
             "drop-off",
-            with(down(-5.0, 5.0), &|s| s.with(Shape::Pit { min: [-6.0, -6.0], max: [6.0, -0.2], depth: 0.6 })),
+            with(down(-5.0, 5.0), &|s| {
+                s.with(Shape::Pit {
+                    min: [-6.0, -6.0],
+                    max: [6.0, -0.2],
+                    depth: 0.6,
+                })
+            }),
             true,
         ),
-        named("8 cm box", with(down(4.0, 4.0), &|s| s.with(Shape::block(0.3, 0.2, 0.08, 0.08, 0.08))), true),
-        named("5 cm box", with(down(-3.0, -5.0), &|s| s.with(Shape::block(-0.2, 0.3, 0.06, 0.06, 0.05))), true),
+        named(
+            "8 cm box",
+            with(down(4.0, 4.0), &|s| {
+                s.with(Shape::block(0.3, 0.2, 0.08, 0.08, 0.08))
+            }),
+            true,
+        ),
+        named(
+            "5 cm box",
+            with(down(-3.0, -5.0), &|s| {
+                s.with(Shape::block(-0.2, 0.3, 0.06, 0.06, 0.05))
+            }),
+            true,
+        ),
         named(
             "pit",
-            with(down(2.0, 10.0), &|s| s.with(Shape::Pit { min: [-0.3, 0.2], max: [0.1, 0.6], depth: 0.3 })),
+            with(down(2.0, 10.0), &|s| {
+                s.with(Shape::Pit {
+                    min: [-0.3, 0.2],
+                    max: [0.1, 0.6],
+                    depth: 0.3,
+                })
+            }),
             true,
         ),
         named(
             "cylinder",
-            with(down(-8.0, -8.0), &|s| s.with(Shape::Cylinder { center: [-0.3, -0.2], radius: 0.1, z0: 0.0, z1: 0.4 })),
+            with(down(-8.0, -8.0), &|s| {
+                s.with(Shape::Cylinder {
+                    center: [-0.3, -0.2],
+                    radius: 0.1,
+                    z0: 0.0,
+                    z1: 0.4,
+                })
+            }),
             true,
         ),
     ]
@@ -102,7 +182,14 @@ pub const FORWARD_MOUNT: (f64, f64) = (0.6, 28.0);
 
 fn forward(roll_deg: f64) -> (Scene, Attitude) {
     let (h, p) = FORWARD_MOUNT;
-    (Scene::new(CameraPose::forward_facing(h, p.to_radians(), roll_deg.to_radians())), Attitude::default())
+    (
+        Scene::new(CameraPose::forward_facing(
+            h,
+            p.to_radians(),
+            roll_deg.to_radians(),
+        )),
+        Attitude::default(),
+    )
 }
 
 /// A forward view of a room: floor, a wall 4.5 m ahead, boxes and a chair; `roll_deg` rolls
@@ -110,17 +197,32 @@ fn forward(roll_deg: f64) -> (Scene, Attitude) {
 pub fn forward_room(roll_deg: f64) -> NamedScene {
     let (s, a) = forward(roll_deg);
     let s = s
-        .with(Shape::Box { min: [4.5, -6.0, 0.0], max: [4.8, 6.0, 3.0] })
+        .with(Shape::Box {
+            min: [4.5, -6.0, 0.0],
+            max: [4.8, 6.0, 3.0],
+        })
         .with(Shape::block(1.6, 0.4, 0.3, 0.3, 0.3))
         .with(Shape::block(2.4, -0.6, 0.4, 0.6, 0.5))
-        .with(Shape::Cone { center: [1.3, -0.3], radius: 0.1, height: 0.25 });
+        .with(Shape::Cone {
+            center: [1.3, -0.3],
+            radius: 0.1,
+            height: 0.25,
+        });
     let s = chair(s, 3.2, 0.7);
-    NamedScene { name: "forward room", scene: s, attitude: a, has_obstacle: true }
+    NamedScene {
+        name: "forward room",
+        scene: s,
+        attitude: a,
+        has_obstacle: true,
+    }
 }
 
 /// Forward views (chapter 3): ground only, room, room rolled.
 pub fn forward_set() -> Vec<NamedScene> {
-    let mut v = vec![named("forward ground", forward(0.0), false), forward_room(0.0)];
+    let mut v = vec![
+        named("forward ground", forward(0.0), false),
+        forward_room(0.0),
+    ];
     for r in [-10.0, 10.0, 20.0] {
         let mut s = forward_room(r);
         s.name = match r as i32 {

@@ -58,7 +58,11 @@ impl CameraPose {
         let body = |v: [f64; 3]| mat_vec(&rp, mat_vec(&rr, v));
         Self {
             position: [0.0, 0.0, height_m],
-            axes: [body([0.0, -1.0, 0.0]), body([-1.0, 0.0, 0.0]), body([0.0, 0.0, -1.0])],
+            axes: [
+                body([0.0, -1.0, 0.0]),
+                body([-1.0, 0.0, 0.0]),
+                body([0.0, 0.0, -1.0]),
+            ],
         }
     }
 
@@ -71,15 +75,30 @@ impl CameraPose {
         let x = [0.0, -1.0, 0.0];
         let y = [-sa, 0.0, -ca];
         let (sr, cr) = roll_rad.sin_cos();
-        let xr = [cr * x[0] + sr * y[0], cr * x[1] + sr * y[1], cr * x[2] + sr * y[2]];
-        let yr = [-sr * x[0] + cr * y[0], -sr * x[1] + cr * y[1], -sr * x[2] + cr * y[2]];
-        Self { position: [0.0, 0.0, height_m], axes: [xr, yr, z] }
+        let xr = [
+            cr * x[0] + sr * y[0],
+            cr * x[1] + sr * y[1],
+            cr * x[2] + sr * y[2],
+        ];
+        let yr = [
+            -sr * x[0] + cr * y[0],
+            -sr * x[1] + cr * y[1],
+            -sr * x[2] + cr * y[2],
+        ];
+        Self {
+            position: [0.0, 0.0, height_m],
+            axes: [xr, yr, z],
+        }
     }
 
     /// World down expressed in camera coordinates.
     pub fn down_in_camera(&self) -> [f64; 3] {
         let d = [0.0, 0.0, -1.0];
-        [dot(self.axes[0], d), dot(self.axes[1], d), dot(self.axes[2], d)]
+        [
+            dot(self.axes[0], d),
+            dot(self.axes[1], d),
+            dot(self.axes[2], d),
+        ]
     }
 
     fn ray(&self, xc: f64, yc: f64) -> [f64; 3] {
@@ -136,14 +155,24 @@ pub enum Shape {
 impl Shape {
     /// A box standing on the ground, centred at (`x`, `y`), `sx`×`sy` wide, `h` tall.
     pub fn block(x: f64, y: f64, sx: f64, sy: f64, h: f64) -> Self {
-        Shape::Box { min: [x - sx / 2.0, y - sy / 2.0, 0.0], max: [x + sx / 2.0, y + sy / 2.0, h] }
+        Shape::Box {
+            min: [x - sx / 2.0, y - sy / 2.0, 0.0],
+            max: [x + sx / 2.0, y + sy / 2.0, h],
+        }
     }
 
     /// Nearest positive ray parameter of a hit, with the hit's height.
     fn hit(&self, p: [f64; 3], d: [f64; 3]) -> Option<f64> {
         match *self {
-            Shape::Box { min, max } => slab(p, d, min, max).and_then(|(tn, tf)| (tn > 1e-9 && tn <= tf).then_some(tn)),
-            Shape::Cylinder { center, radius, z0, z1 } => {
+            Shape::Box { min, max } => {
+                slab(p, d, min, max).and_then(|(tn, tf)| (tn > 1e-9 && tn <= tf).then_some(tn))
+            }
+            Shape::Cylinder {
+                center,
+                radius,
+                z0,
+                z1,
+            } => {
                 let (qx, qy) = (p[0] - center[0], p[1] - center[1]);
                 let mut best: Option<f64> = None;
                 let a = d[0] * d[0] + d[1] * d[1];
@@ -163,14 +192,21 @@ impl Shape {
                     if d[2].abs() > 1e-15 {
                         let t = (zc - p[2]) / d[2];
                         let (x, y) = (qx + t * d[0], qy + t * d[1]);
-                        if t > 1e-9 && x * x + y * y <= radius * radius && best.is_none_or(|b| t < b) {
+                        if t > 1e-9
+                            && x * x + y * y <= radius * radius
+                            && best.is_none_or(|b| t < b)
+                        {
                             best = Some(t);
                         }
                     }
                 }
                 best
             }
-            Shape::Cone { center, radius, height } => {
+            Shape::Cone {
+                center,
+                radius,
+                height,
+            } => {
                 let q = [p[0] - center[0], p[1] - center[1], p[2] - height];
                 let k2 = (radius / height).powi(2);
                 let a = d[0] * d[0] + d[1] * d[1] - k2 * d[2] * d[2];
@@ -265,7 +301,11 @@ impl Rng {
 impl Scene {
     /// An empty scene (ground only).
     pub fn new(pose: CameraPose) -> Self {
-        Self { pose, shapes: Vec::new(), holes: Vec::new() }
+        Self {
+            pose,
+            shapes: Vec::new(),
+            holes: Vec::new(),
+        }
     }
 
     /// Adds a solid.
@@ -295,7 +335,9 @@ impl Scene {
             let t = -p[2] / d[2];
             let (x, y) = (p[0] + t * d[0], p[1] + t * d[1]);
             let pit = self.shapes.iter().find_map(|s| match *s {
-                Shape::Pit { min, max, depth } if x >= min[0] && x <= max[0] && y >= min[1] && y <= max[1] => {
+                Shape::Pit { min, max, depth }
+                    if x >= min[0] && x <= max[0] && y >= min[1] && y <= max[1] =>
+                {
                     Some((min, max, depth))
                 }
                 _ => None,
@@ -337,10 +379,16 @@ impl Scene {
             for u in 0..w {
                 let i = v * w + u;
                 let (uf, vf) = (u as f64, v as f64);
-                if self.holes.iter().any(|c| (uf - c[0]).powi(2) + (vf - c[1]).powi(2) <= c[2] * c[2]) {
+                if self
+                    .holes
+                    .iter()
+                    .any(|c| (uf - c[0]).powi(2) + (vf - c[1]).powi(2) <= c[2] * c[2])
+                {
                     continue;
                 }
-                let Some((z, label)) = self.cast(&k, uf, vf) else { continue };
+                let Some((z, label)) = self.cast(&k, uf, vf) else {
+                    continue;
+                };
                 let z = match noise {
                     None => z,
                     Some(_) => {
@@ -359,13 +407,19 @@ impl Scene {
                     }
                 };
                 let mm = (z * 1000.0).round();
-                if mm >= 1.0 && mm <= 65535.0 {
+                if (1.0..=65535.0).contains(&mm) {
                     depth[i] = mm as u16;
                     labels[i] = label;
                 }
             }
         }
-        SynthFrame { depth, labels, width: w, height: h, intrinsics: k }
+        SynthFrame {
+            depth,
+            labels,
+            width: w,
+            height: h,
+            intrinsics: k,
+        }
     }
 
     /// Renders exact depth (rounded to mm), Kinect-like intrinsics scaled to `w`×`h`.
@@ -404,7 +458,11 @@ mod tests {
             assert!((z - want).abs() < 1e-9);
         }
         // And the attitude formula of the detector agrees with the pose.
-        let a = crate::Attitude { roll_rad: 0.1, pitch_rad: -0.2 }.down_in_camera();
+        let a = crate::Attitude {
+            roll_rad: 0.1,
+            pitch_rad: -0.2,
+        }
+        .down_in_camera();
         for i in 0..3 {
             assert!((a[i] - n[i]).abs() < 1e-12);
         }
@@ -412,7 +470,8 @@ mod tests {
 
     #[test]
     fn box_top_depth_and_label() {
-        let s = Scene::new(CameraPose::down_facing(2.0, 0.0, 0.0)).with(Shape::block(0.0, 0.0, 0.2, 0.2, 0.5));
+        let s = Scene::new(CameraPose::down_facing(2.0, 0.0, 0.0))
+            .with(Shape::block(0.0, 0.0, 0.2, 0.2, 0.5));
         let k = Intrinsics::kinect_640x480();
         let (z, l) = s.cast(&k, k.cx, k.cy).unwrap();
         assert!((z - 1.5).abs() < 1e-9);
@@ -422,8 +481,11 @@ mod tests {
     #[test]
     fn cone_apex_and_pit_bottom() {
         let k = Intrinsics::kinect_640x480();
-        let s = Scene::new(CameraPose::down_facing(2.0, 0.0, 0.0))
-            .with(Shape::Cone { center: [0.0, 0.0], radius: 0.1, height: 0.3 });
+        let s = Scene::new(CameraPose::down_facing(2.0, 0.0, 0.0)).with(Shape::Cone {
+            center: [0.0, 0.0],
+            radius: 0.1,
+            height: 0.3,
+        });
         let (z, _) = s.cast(&k, k.cx, k.cy).unwrap();
         assert!((z - 1.7).abs() < 1e-6);
         let s = Scene::new(CameraPose::down_facing(2.0, 0.0, 0.0)).with(Shape::Pit {

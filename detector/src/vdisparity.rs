@@ -30,7 +30,12 @@ impl VDisparity {
     /// Finds the ground line and fills `expected` (one entry per image row) with the ground
     /// depth it implies (NaN where the line leaves the disparity range). Returns the line
     /// (θ degrees, ρ) or `None` when nothing voted.
-    pub fn run(&mut self, frame: &DepthFrame<'_>, cfg: &DetectorConfig, expected: &mut [f64]) -> Option<(f64, f64)> {
+    pub fn run(
+        &mut self,
+        frame: &DepthFrame<'_>,
+        cfg: &DetectorConfig,
+        expected: &mut [f64],
+    ) -> Option<(f64, f64)> {
         let (w, h) = (frame.width(), frame.height());
         self.image.clear();
         self.image.resize(h * DISPARITY_BINS, 0);
@@ -52,7 +57,10 @@ impl VDisparity {
         self.acc.resize(n_theta * n_rho, 0);
         let min_votes = ((w / 40) as u16).max(3);
         for v in 0..h {
-            for (b, &c) in self.image[v * DISPARITY_BINS..(v + 1) * DISPARITY_BINS].iter().enumerate() {
+            for (b, &c) in self.image[v * DISPARITY_BINS..(v + 1) * DISPARITY_BINS]
+                .iter()
+                .enumerate()
+            {
                 if c < min_votes {
                     continue;
                 }
@@ -73,7 +81,11 @@ impl VDisparity {
         let rho = (best % n_rho) as f64 - rho_off;
         for (v, e) in expected[..h].iter_mut().enumerate() {
             let d = (rho - v as f64 * th.sin()) / th.cos();
-            *e = if d > 0.5 { DISPARITY_SCALE / d } else { f64::NAN };
+            *e = if d > 0.5 {
+                DISPARITY_SCALE / d
+            } else {
+                f64::NAN
+            };
         }
         Some((th.to_degrees(), rho))
     }
@@ -88,8 +100,9 @@ mod tests {
     fn finds_a_planted_ground_line() {
         // Row v has disparity bin 100 + v (dr/dd = 1, θ = −45°): depth S/(100.5 + v).
         let (w, h) = (80usize, 200usize);
-        let data: Vec<u16> =
-            (0..w * h).map(|i| (DISPARITY_SCALE / (100.5 + (i / w) as f64)).round() as u16).collect();
+        let data: Vec<u16> = (0..w * h)
+            .map(|i| (DISPARITY_SCALE / (100.5 + (i / w) as f64)).round() as u16)
+            .collect();
         let f = DepthFrame::new(&data, w, h, Intrinsics::kinect_scaled(w, h)).unwrap();
         let mut vd = VDisparity::default();
         let mut e = vec![0.0; h];
@@ -97,7 +110,11 @@ mod tests {
         assert!((th + 45.0).abs() < 1.0, "theta {th}");
         for v in [0usize, 100, 199] {
             let want = f64::from(data[v * w]);
-            assert!((e[v] - want).abs() / want < 0.02, "row {v}: {} vs {want}", e[v]);
+            assert!(
+                (e[v] - want).abs() / want < 0.02,
+                "row {v}: {} vs {want}",
+                e[v]
+            );
         }
     }
 }

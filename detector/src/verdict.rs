@@ -45,7 +45,11 @@ fn next_obstacle(row: &[u8], mut u: usize) -> usize {
             Ok(b) => b,
             Err(_) => break,
         };
-        if block.iter().fold(0u8, |acc, &b| acc | (b == OBSTACLE) as u8) != 0 {
+        if block
+            .iter()
+            .fold(0u8, |acc, &b| acc | (b == OBSTACLE) as u8)
+            != 0
+        {
             break;
         }
         u += 16;
@@ -128,7 +132,12 @@ impl Components {
                 let label = self.parent.len() as u32;
                 self.parent.push(label);
                 self.area.push(a * px_area);
-                self.runs.push(Run { v: v as u32, u0: u0 as u32, u1: (u - 1) as u32, label });
+                self.runs.push(Run {
+                    v: v as u32,
+                    u0: u0 as u32,
+                    u1: (u - 1) as u32,
+                    label,
+                });
             }
             // Union with overlapping runs of the previous row (8-connectivity).
             let mut p = prev_start;
@@ -202,7 +211,12 @@ mod tests {
         }
         mask[15] = OBSTACLE; // isolated pixel
         let data = vec![2000u16; w * h];
-        let k = Intrinsics { fx: 10.0, fy: 10.0, cx: 10.0, cy: 5.0 };
+        let k = Intrinsics {
+            fx: 10.0,
+            fy: 10.0,
+            cx: 10.0,
+            cy: 5.0,
+        };
         let f = DepthFrame::new(&data, w, h, k).unwrap();
         let mut c = Components::default();
         // Each pixel is (2000/10 mm)² = 0.04 m²; the U has 8+8+3 = 19 pixels.
@@ -222,7 +236,18 @@ mod tests {
             mask[i * w + i] = OBSTACLE;
         }
         let data = vec![1000u16; w * h];
-        let f = DepthFrame::new(&data, w, h, Intrinsics { fx: 1.0, fy: 1.0, cx: 0.0, cy: 0.0 }).unwrap();
+        let f = DepthFrame::new(
+            &data,
+            w,
+            h,
+            Intrinsics {
+                fx: 1.0,
+                fy: 1.0,
+                cx: 0.0,
+                cy: 0.0,
+            },
+        )
+        .unwrap();
         let mut c = Components::default();
         c.label(&f, &mask, 0.0);
         assert_eq!(c.count, 1);

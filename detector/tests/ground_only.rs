@@ -14,13 +14,37 @@ fn ground_only_views_are_safe_and_ground() {
             for seed in [1, 2] {
                 let f = render(&scene, seed);
                 let r = detect(&mut det, &scene, &f);
-                assert_eq!(r.verdict, Verdict::Safe, "{method} {} seed {seed}: {:?}", scene.name, r.reason);
+                assert_eq!(
+                    r.verdict,
+                    Verdict::Safe,
+                    "{method} {} seed {seed}: {:?}",
+                    scene.name,
+                    r.reason
+                );
                 let valid = f.depth.iter().filter(|&&d| d != 0).count();
-                let ground = r.mask.iter().zip(&f.depth).filter(|(&m, &d)| d != 0 && m == GROUND).count();
+                let ground = r
+                    .mask
+                    .iter()
+                    .zip(&f.depth)
+                    .filter(|(&m, &d)| d != 0 && m == GROUND)
+                    .count();
                 let frac = ground as f64 / valid as f64;
-                assert!(frac >= 0.99, "{method} {}: {frac:.4} of valid pixels ground", scene.name);
-                assert!(r.fit_rms_mm.is_some_and(|e| e < 10.0), "{method} {}: rms {:?}", scene.name, r.fit_rms_mm);
-                assert!(r.landing_point.is_some(), "{method} {}: no landing point", scene.name);
+                assert!(
+                    frac >= 0.99,
+                    "{method} {}: {frac:.4} of valid pixels ground",
+                    scene.name
+                );
+                assert!(
+                    r.fit_rms_mm.is_some_and(|e| e < 10.0),
+                    "{method} {}: rms {:?}",
+                    scene.name,
+                    r.fit_rms_mm
+                );
+                assert!(
+                    r.landing_point.is_some(),
+                    "{method} {}: no landing point",
+                    scene.name
+                );
             }
         }
     }
@@ -29,7 +53,10 @@ fn ground_only_views_are_safe_and_ground() {
 #[test]
 fn a2_handles_pure_nose_up_pitch_without_rotation() {
     // The chapter-3 orientation: depth rising toward the top of the image.
-    let scene = scenes::down_ground().into_iter().find(|s| s.name == "pitch +15").unwrap();
+    let scene = scenes::down_ground()
+        .into_iter()
+        .find(|s| s.name == "pitch +15")
+        .unwrap();
     let f = render(&scene, 5);
     let r = detect(&mut detector(Method::A2), &scene, &f);
     assert_eq!(r.verdict, Verdict::Safe, "{:?}", r.reason);
@@ -37,7 +64,10 @@ fn a2_handles_pure_nose_up_pitch_without_rotation() {
 
 #[test]
 fn level_view_curve_is_flat_at_the_height() {
-    let scene = scenes::down_ground().into_iter().find(|s| s.name == "level").unwrap();
+    let scene = scenes::down_ground()
+        .into_iter()
+        .find(|s| s.name == "level")
+        .unwrap();
     let f = render(&scene, 9);
     let r = detect(&mut detector(Method::LzAttitude), &scene, &f);
     let c = r.curve.unwrap();

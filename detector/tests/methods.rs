@@ -81,10 +81,21 @@ fn report_serialises_the_fields_the_cli_prints() {
     let f = render(&scene, 1);
     let r = detect(&mut detector(Method::Lz), &scene, &f);
     let json = serde_json::to_value(DetectReport::new(&r, 30.0)).unwrap();
-    for key in ["verdict", "method", "obstacle_fraction", "valid_fraction", "fit_rms_mm", "roll_deg", "flipped", "landing_point"] {
+    for key in [
+        "verdict",
+        "method",
+        "obstacle_fraction",
+        "valid_fraction",
+        "fit_rms_mm",
+        "roll_deg",
+        "flipped",
+        "landing_point",
+    ] {
         assert!(json.get(key).is_some(), "missing {key}");
     }
     assert_eq!(json["verdict"], "unsafe");
     assert_eq!(json["method"], "lz");
-    assert!(json["landing_point"]["camera_m"].as_array().is_some_and(|a| a.len() == 3));
+    assert!(json["landing_point"]["camera_m"]
+        .as_array()
+        .is_some_and(|a| a.len() == 3));
 }

@@ -27,10 +27,17 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn steady_state_detection_does_not_allocate() {
-    let ground = scenes::down_ground().remove(0).scene.render_kinect(640, 480, 1);
+    let ground = scenes::down_ground()
+        .remove(0)
+        .scene
+        .render_kinect(640, 480, 1);
     let gview = DepthFrame::new(&ground.depth, 640, 480, ground.intrinsics).unwrap();
     let cal = a1::calibrate(&gview, 5000).unwrap().curve;
-    let frames: Vec<_> = scenes::down_obstacles().iter().take(4).map(|s| (s.scene.render_kinect(640, 480, 2), s.attitude)).collect();
+    let frames: Vec<_> = scenes::down_obstacles()
+        .iter()
+        .take(4)
+        .map(|s| (s.scene.render_kinect(640, 480, 2), s.attitude))
+        .collect();
     for method in Method::ALL {
         let mut cfg = DetectorConfig::with_method(method);
         cfg.calibration = Some(cal);

@@ -15,7 +15,13 @@ fn obstacle_views_are_unsafe_with_high_recall() {
             for seed in [1, 2] {
                 let f = render(&scene, seed);
                 let r = detect(&mut det, &scene, &f);
-                assert_eq!(r.verdict, Verdict::Unsafe, "{method} {} seed {seed}: {:?}", scene.name, r.reason);
+                assert_eq!(
+                    r.verdict,
+                    Verdict::Unsafe,
+                    "{method} {} seed {seed}: {:?}",
+                    scene.name,
+                    r.reason
+                );
                 assert!(r.obstacles >= 1);
                 total.add(&r.mask, &f.labels);
             }
@@ -23,8 +29,17 @@ fn obstacle_views_are_unsafe_with_high_recall() {
             // as ground, so the upper floor reads as the obstacle. The view is still unsafe.
             if scene.name != "drop-off" {
                 let recall = total.obstacle_recall();
-                assert!(recall >= 0.95, "{method} {}: obstacle recall {recall:.4}", scene.name);
-                assert!(total.true_detection_rate() > 0.97, "{method} {}: tdr {}", scene.name, total.true_detection_rate());
+                assert!(
+                    recall >= 0.95,
+                    "{method} {}: obstacle recall {recall:.4}",
+                    scene.name
+                );
+                assert!(
+                    total.true_detection_rate() > 0.97,
+                    "{method} {}: tdr {}",
+                    scene.name,
+                    total.true_detection_rate()
+                );
             }
         }
     }
@@ -32,7 +47,10 @@ fn obstacle_views_are_unsafe_with_high_recall() {
 
 #[test]
 fn landing_point_avoids_the_desk() {
-    let scene = scenes::down_obstacles().into_iter().find(|s| s.name == "desk edge").unwrap();
+    let scene = scenes::down_obstacles()
+        .into_iter()
+        .find(|s| s.name == "desk edge")
+        .unwrap();
     let f = render(&scene, 4);
     let r = detect(&mut detector(Method::LzAttitude), &scene, &f);
     let p = r.landing_point.expect("the floor beside the desk has room");
@@ -43,7 +61,11 @@ fn landing_point_avoids_the_desk() {
         let (u, v) = ((i % w) as f64, (i / w) as f64);
         let d2 = (u - p.pixel[0]).powi(2) + (v - p.pixel[1]).powi(2);
         if d2 < r2 * 0.9 {
-            assert_ne!(l, detector::mask::OBSTACLE, "obstacle at ({u}, {v}) inside the disc {p:?}");
+            assert_ne!(
+                l,
+                detector::mask::OBSTACLE,
+                "obstacle at ({u}, {v}) inside the disc {p:?}"
+            );
         }
     }
     assert!(p.clearance_m >= 0.4);
@@ -55,14 +77,22 @@ fn attitude_aided_is_at_least_as_accurate_as_the_search() {
     for (i, method) in [Method::Lz, Method::LzAttitude].into_iter().enumerate() {
         let mut det = detector(method);
         let mut c = Confusion::default();
-        for scene in scenes::down_ground().into_iter().chain(scenes::down_obstacles()) {
+        for scene in scenes::down_ground()
+            .into_iter()
+            .chain(scenes::down_obstacles())
+        {
             let f = render(&scene, 11);
             let r = detect(&mut det, &scene, &f);
             c.add(&r.mask, &f.labels);
         }
         acc[i] = c.accuracy();
     }
-    assert!(acc[1] >= acc[0] - 1e-3, "lz {:.5} vs lz-attitude {:.5}", acc[0], acc[1]);
+    assert!(
+        acc[1] >= acc[0] - 1e-3,
+        "lz {:.5} vs lz-attitude {:.5}",
+        acc[0],
+        acc[1]
+    );
 }
 
 #[test]
@@ -80,6 +110,9 @@ fn holes_are_not_obstacles_but_not_landing_spots() {
     assert_eq!(r.verdict, Verdict::Safe);
     if let Some(p) = r.landing_point {
         let d = ((p.pixel[0] - 320.0).powi(2) + (p.pixel[1] - 240.0).powi(2)).sqrt();
-        assert!(d > 90.0 + p.clearance_px - 12.0, "disc overlaps the hole: {p:?}");
+        assert!(
+            d > 90.0 + p.clearance_px - 12.0,
+            "disc overlaps the hole: {p:?}"
+        );
     }
 }

@@ -77,9 +77,9 @@ proptest! {
                 let r = (s >> 33) as u16;
                 match mode {
                     0 => r,                                    // random u16
-                    1 => if r % 3 == 0 { 0 } else { 500 + r % 4500 }, // valid range with holes
+                    1 => if r.is_multiple_of(3) { 0 } else { 500 + r % 4500 }, // valid range with holes
                     2 => 1000 + (i / w) as u16 * 7 + r % 5,   // a plane-like ramp
-                    _ => if r % 2 == 0 { 65535 } else { 0 },
+                    _ => if r.is_multiple_of(2) { 65535 } else { 0 },
                 }
             })
             .collect();

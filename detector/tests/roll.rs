@@ -15,7 +15,11 @@ fn a3_recovers_camera_roll() {
         let f = render(&scene, 2);
         let r = detect(&mut det, &scene, &f);
         // A camera rolled by φ shows its iso-depth lines at −φ.
-        assert!((r.roll_deg + roll).abs() <= 2.0, "roll {roll}: found {}", r.roll_deg);
+        assert!(
+            (r.roll_deg + roll).abs() <= 2.0,
+            "roll {roll}: found {}",
+            r.roll_deg
+        );
         assert!(!r.flipped);
     }
 }
@@ -30,7 +34,15 @@ fn line_diff(a: f64, b: f64) -> f64 {
 fn lz_recovers_the_tilt_direction_and_flips_right() {
     let mut det = detector(Method::Lz);
     let k = detector::Intrinsics::kinect_640x480();
-    for (roll, pitch) in [(0.0, 10.0), (0.0, -10.0), (12.0, 0.0), (-12.0, 0.0), (8.0, 9.0), (-10.0, -10.0), (15.0, -6.0)] {
+    for (roll, pitch) in [
+        (0.0, 10.0),
+        (0.0, -10.0),
+        (12.0, 0.0),
+        (-12.0, 0.0),
+        (8.0, 9.0),
+        (-10.0, -10.0),
+        (15.0, -6.0),
+    ] {
         let att = Attitude::from_degrees(roll, pitch);
         let scene = scenes::NamedScene {
             name: "tilted",
@@ -42,14 +54,23 @@ fn lz_recovers_the_tilt_direction_and_flips_right() {
         let r = detect(&mut det, &scene, &f);
         let truth = lz::attitude_map(&att, &k, 640, 480);
         let want = truth.theta().to_degrees();
-        assert!(line_diff(r.roll_deg, want) <= 3.0, "({roll}, {pitch}): found {} want {want}", r.roll_deg);
+        assert!(
+            line_diff(r.roll_deg, want) <= 3.0,
+            "({roll}, {pitch}): found {} want {want}",
+            r.roll_deg
+        );
         // Flip right: after rotation and flip, rows must run toward the near side, i.e. the
         // row direction s·(−sin θ, cos θ) points along the true direction of falling depth.
         let s = if r.flipped { -1.0 } else { 1.0 };
         let th = r.roll_deg.to_radians();
         let (ts, tflip) = (truth.theta(), if truth.flipped() { -1.0 } else { 1.0 });
         let dot = s * tflip * ((-th.sin()) * (-ts.sin()) + th.cos() * ts.cos());
-        assert!(dot > 0.9, "({roll}, {pitch}): flipped {} roll {}", r.flipped, r.roll_deg);
+        assert!(
+            dot > 0.9,
+            "({roll}, {pitch}): flipped {} roll {}",
+            r.flipped,
+            r.roll_deg
+        );
         assert_eq!(r.verdict, Verdict::Safe);
     }
 }

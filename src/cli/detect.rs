@@ -62,17 +62,32 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<Verdict> {
     let img = load(&args.frame, args.depth_scale)?;
     let base = Intrinsics::kinect_scaled(img.width, img.height);
     let fx = args.fx.unwrap_or(base.fx);
-    let k = Intrinsics { fx, fy: args.fy.unwrap_or(fx), cx: args.cx.unwrap_or(base.cx), cy: args.cy.unwrap_or(base.cy) };
-    let frame = DepthFrame::new(&img.data, img.width, img.height, k).map_err(|e| bad_input(e.to_string()))?;
+    let k = Intrinsics {
+        fx,
+        fy: args.fy.unwrap_or(fx),
+        cx: args.cx.unwrap_or(base.cx),
+        cy: args.cy.unwrap_or(base.cy),
+    };
+    let frame = DepthFrame::new(&img.data, img.width, img.height, k)
+        .map_err(|e| bad_input(e.to_string()))?;
     let mut config = DetectorConfig::with_method(args.method);
     if !(args.threshold.is_finite() && args.threshold > 0.0) {
-        return Err(bad_input(format!("--threshold must be a positive number of mm, got {}", args.threshold)));
+        return Err(bad_input(format!(
+            "--threshold must be a positive number of mm, got {}",
+            args.threshold
+        )));
     }
     config.threshold.base_mm = args.threshold;
     if let Some(cal) = &args.calibration {
         let g = load(cal, args.depth_scale)?;
-        let gk = Intrinsics { fx: k.fx, fy: k.fy, cx: k.cx, cy: k.cy };
-        let gf = DepthFrame::new(&g.data, g.width, g.height, gk).map_err(|e| bad_input(e.to_string()))?;
+        let gk = Intrinsics {
+            fx: k.fx,
+            fy: k.fy,
+            cx: k.cx,
+            cy: k.cy,
+        };
+        let gf = DepthFrame::new(&g.data, g.width, g.height, gk)
+            .map_err(|e| bad_input(e.to_string()))?;
         let fit = detector::a1::calibrate(&gf, config.max_depth_mm)
             .map_err(|e| bad_input(format!("{}: calibration failed: {e}", cal.display())))?;
         config.calibration = Some(fit.curve);
@@ -80,11 +95,14 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<Verdict> {
     let attitude = match (args.method, args.roll_deg, args.pitch_deg) {
         (Method::LzAttitude, Some(r), Some(p)) => Some(Attitude::from_degrees(r, p)),
         (Method::LzAttitude, _, _) => {
-            return Err(bad_input("--method lz-attitude needs --roll-deg and --pitch-deg"));
+            return Err(bad_input(
+                "--method lz-attitude needs --roll-deg and --pitch-deg",
+            ));
         }
         _ => None,
     };
-    let mut det = Detector::new(config).map_err(|e| bad_input(format!("{e} (give --calibration GROUND.png)")))?;
+    let mut det = Detector::new(config)
+        .map_err(|e| bad_input(format!("{e} (give --calibration GROUND.png)")))?;
     let result = match attitude {
         Some(a) => det.detect_with_attitude(&frame, a),
         None => det.detect(&frame),
@@ -97,7 +115,10 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<Verdict> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         let lp = report.landing_point.map_or("none".to_string(), |p| {
-            format!("pixel ({:.0}, {:.0}), clearance {:.2} m", p.pixel[0], p.pixel[1], p.clearance_m)
+            format!(
+                "pixel ({:.0}, {:.0}), clearance {:.2} m",
+                p.pixel[0], p.pixel[1], p.clearance_m
+            )
         });
         println!(
             "{}: {} ({}); obstacles {}, obstacle fraction {:.3}, valid {:.3}, fit rms {}, roll {:.1}°, flipped {}, landing point {}",
