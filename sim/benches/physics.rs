@@ -1,6 +1,12 @@
-//! Physics-only speed: plant steps per second for the quad in a scene of 21 boxes, hovering
-//! in the air (free-flight path), resting on the ground (rapier contacts), and hovering with
-//! rapier forced for every step (what the plant would cost without the free-flight path).
+//! Physics-only speed: plant steps per second for the quad in a scene of 21 boxes:
+//! - `hover_air`: open-loop hover at 20 m (the free-flight path);
+//! - `hover_air_rapier_forced`: the same with rapier stepping every step (the cost without
+//!   the free-flight path);
+//! - `hover_near_ground`: flying with the gear 0.2 m above the ground (rapier, awake);
+//! - `rest_on_ground_disarmed` / `rest_on_ground_idle`: resting with the motors off / at the
+//!   armed idle (10 % actuator); the body sleeps.
+//!
+//! One iteration = 1200 steps = one simulated second; criterion's throughput is steps/s.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use sim::plant::{Plant, PlantConfig};
@@ -23,16 +29,16 @@ fn scene() -> Scene {
     }
 }
 
-/// A plant hovering open-loop at `height_m` (gear above ground), warmed up for 1 s.
-fn hovering(height_m: f64, rapier_everywhere: bool) -> Plant {
+/// A plant at `height_m` (gear above ground) after `warm_up` steps at actuator `act`.
+fn prepared(height_m: f64, rapier_everywhere: bool, act: f64, warm_up: usize) -> Plant {
     let c = PlantConfig {
         start_position_m: [0.0, 0.0, height_m],
         ..PlantConfig::default()
     };
     let mut p = Plant::new(&scene(), &c, 1).expect("bench plant");
     p.set_rapier_everywhere(rapier_everywhere);
-    for _ in 0..1200 {
-        p.step([0.7; 4]);
+    for _ in 0..warm_up {
+        p.step([act; 4]);
     }
     p
 }
@@ -42,14 +48,16 @@ const STEPS: u64 = 1200;
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("plant_1200_steps");
     g.throughput(Throughput::Elements(STEPS));
-    for (name, height, rapier, act) in [
-        ("hover_air", 20.0, false, 0.7),
-        ("hover_air_rapier_forced", 20.0, true, 0.7),
-        ("rest_on_ground", 0.0, false, 0.0),
+    for (name, height, rapier, act, warm_up) in [
+        ("hover_air", 20.0, false, 0.7, 1200),
+        ("hover_air_rapier_forced", 20.0, true, 0.7, 1200),
+        ("hover_near_ground", 0.2, false, 0.7, 0),
+        ("rest_on_ground_disarmed", 0.0, false, 0.0, 3600),
+        ("rest_on_ground_idle", 0.0, false, 0.1, 3600),
     ] {
         g.bench_function(name, |b| {
             b.iter_batched_ref(
-                || hovering(height, rapier),
+                || prepared(height, rapier, act, warm_up),
                 |p| {
                     for _ in 0..STEPS {
                         p.step([act; 4]);

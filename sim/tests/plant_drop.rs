@@ -111,3 +111,27 @@ fn a_vehicle_asleep_on_the_ground_wakes_and_takes_off() {
     assert!(t.position_m.z > z_rest + 1.0, "{}", t.position_m.z);
     assert!(!t.on_ground);
 }
+
+#[test]
+fn rapier_takes_over_only_close_to_the_ground() {
+    // Level, gear 0.3 m up: clear of the 0.1 m margin, the free-flight path steps it.
+    let mut high = dropped_from(0.3);
+    high.step([0.0; 4]);
+    assert!(!high.stepped_by_rapier());
+    // Gear 5 cm up: rapier.
+    let mut low = dropped_from(0.05);
+    low.step([0.0; 4]);
+    assert!(low.stepped_by_rapier());
+    // Falling from 0.3 m, the handover happens with the gear about 0.1 m above the ground.
+    let mut handover_gear_height = None;
+    for _ in 0..600 {
+        high.step([0.0; 4]);
+        if high.stepped_by_rapier() {
+            let feet = high.layout().com_height_above_feet_m();
+            handover_gear_height = Some(high.truth().position_m.z - feet);
+            break;
+        }
+    }
+    let h = handover_gear_height.expect("handed over");
+    assert!((0.09..0.11).contains(&h), "{h}");
+}

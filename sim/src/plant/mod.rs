@@ -11,9 +11,10 @@
 //!
 //! # Two integration paths
 //! Stepping rapier costs a few microseconds even for one body, which at 1200 Hz would use up
-//! most of the closed loop's speed budget. So while the vehicle's bounding sphere (plus a
-//! margin of 0.1 m + two steps of travel) is clear of every static collider — the ground
-//! plane tested analytically, everything else by its AABB — the plant integrates the same
+//! most of the closed loop's speed budget. So while the vehicle is clear of every static
+//! collider by a margin of 0.1 m + two steps of travel — against the ground plane using the
+//! vehicle colliders' exact extent towards it at the present attitude, against everything
+//! else using the vehicle's bounding sphere and the collider's AABB — the plant integrates the same
 //! equations itself in f64 ([`rigid`]), and hands the state to rapier only near geometry.
 //! The same commands flown with [`Plant::set_rapier_everywhere`] on and off stay within 5 mm
 //! and 1 mrad over 3 s of lively open-loop flight (f32 rapier against the f64 integrator;

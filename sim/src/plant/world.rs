@@ -29,6 +29,51 @@ const WAKE_FORCE_FRACTION: f64 = 0.1;
 /// never reads as overlapping).
 const START_GAP_M: f64 = 5e-4;
 
+/// A vehicle collider reduced to its support function (body frame, about the centre of mass).
+#[derive(Debug, Clone, Copy)]
+enum Support {
+    /// Ball of radius `r` at `c`.
+    Ball { c: DVec3, r: f64 },
+    /// Disc (cylinder about body z) of radius `r`, half height `h`, centre `c`.
+    Disc { c: DVec3, r: f64, h: f64 },
+    /// Box of half extents `half` at `c`, body-aligned.
+    Box { c: DVec3, half: DVec3 },
+}
+
+impl Support {
+    /// Largest extent of the shape along unit direction `d` (body frame), from the centre of
+    /// mass.
+    #[inline]
+    fn extent(&self, d: DVec3) -> f64 {
+        match *self {
+            Support::Ball { c, r } => c.dot(d) + r,
+            Support::Disc { c, r, h } => c.dot(d) + r * d.x.hypot(d.y) + h * d.z.abs(),
+            Support::Box { c, half } => c.dot(d) + (half * d.abs()).element_sum(),
+        }
+    }
+}
+
+fn supports(layout: &Layout, prop_radius_m: f64) -> [Support; 9] {
+    let mut out = [Support::Box {
+        c: layout.body_box_center_m,
+        half: layout.body_box_half_m,
+    }; 9];
+    for (i, r) in layout.rotor_positions_m.iter().enumerate() {
+        out[1 + i] = Support::Disc {
+            c: *r,
+            r: prop_radius_m,
+            h: super::airframe::ROTOR_DISC_HALF_HEIGHT_M,
+        };
+    }
+    for (i, f) in layout.gear_feet_m.iter().enumerate() {
+        out[5 + i] = Support::Ball {
+            c: *f,
+            r: GEAR_FOOT_RADIUS_M,
+        };
+    }
+    out
+}
+
 /// The true state of the vehicle after the last step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TruthState {
@@ -61,6 +106,7 @@ pub struct Plant {
     static_aabbs: Vec<(DVec3, DVec3)>,
     ground_normal: DVec3,
     vehicle_radius: f64,
+    supports: [Support; 9],
     motors: Motors,
     battery: Battery,
     wind: Wind,
@@ -173,6 +219,7 @@ impl Plant {
             scene: scene.clone(),
             config: config.clone(),
             vehicle_radius: layout.bounding_radius_m(config.airframe.prop_radius_m),
+            supports: supports(&layout, config.airframe.prop_radius_m),
             layout,
             world,
             hook,
@@ -322,11 +369,20 @@ impl Plant {
     }
 
     fn near_geometry(&self, s: &RigidState) -> bool {
-        let r = self.vehicle_radius + HANDOVER_MARGIN_M + 2.0 * s.velocity.length() * self.dt;
+        let travel = HANDOVER_MARGIN_M + 2.0 * s.velocity.length() * self.dt;
         let p = s.position;
-        if self.ground_normal.dot(p) < r {
+        // Ground plane: the vehicle's exact extent towards it at the present attitude.
+        let down_body = s.attitude.inverse() * -self.ground_normal;
+        let reach = self
+            .supports
+            .iter()
+            .map(|sp| sp.extent(down_body))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if self.ground_normal.dot(p) - reach < travel {
             return true;
         }
+        // Everything else: bounding sphere against the collider's AABB.
+        let r = self.vehicle_radius + travel;
         self.static_aabbs.iter().any(|(lo, hi)| {
             let d = (*lo - p).max(p - *hi).max(DVec3::ZERO);
             d.length_squared() < r * r
