@@ -1,7 +1,8 @@
 //! The exclusion rules that pick which envelope rows the ground curve is fitted to.
 //!
 //! Rows are in canonical orientation: row 0 at the top (far), depth of the ground falling
-//! toward the bottom (near). In order:
+//! toward the bottom (near). Rule 3 runs before rule 2, so that a drop-off hill is not taken
+//! for the highest peak:
 //! 1. Rows with no valid reading (zeros, readings above the range cap) are out (NaN).
 //! 2. Past the highest peak: when the envelope still rises into the peak (by more than T/2
 //!    over the [`PEAK_SLOPE_ROWS`] rows below it), every row above the peak is out, as in the
@@ -11,17 +12,15 @@
 //!    random part of the view.
 //! 3. Row-covering objects: scanning upward, a negative jump (the envelope drops by more than
 //!    J within [`JUMP_SPAN`] rows) followed by a positive one marks rows covered by an
-//!    object; they are out (with up to [`JUMP_SPAN`] rows either side). This rule runs before
-//!    rule 2. We treat
-//!    the mirror case the same way — a positive jump followed by a negative one is a drop-off
-//!    (pit, hole, stairs down) covering those rows, which the thesis notes only raises the
-//!    fitting error.
+//!    object; they are out (with up to [`JUMP_SPAN`] rows either side). We treat the mirror
+//!    case the same way — a positive jump followed by a negative one is a drop-off (pit, hole,
+//!    stairs down) covering those rows, which the thesis notes only raises the fitting error.
 //! 4. Any jump still left (an object covering rows at the bottom, which the thesis cannot
 //!    locate, or a step to a lower level) splits the rows into segments; the longest one is
 //!    kept. Either way the other part reads as non-ground.
 //!
-//! J(z) = max(2.5·T(z), 0.03·z): several thresholds, and never less than the per-row growth
-//! of far ground in a forward view (≈ 40–60 mm/row at 4–5 m).
+//! J(z) = max(2.5·T(z), 0.03·z): several thresholds, and more than the growth of far ground
+//! in a forward view over [`JUMP_SPAN`] rows (≈ 40 mm/row at 4 m).
 
 use crate::config::Threshold;
 

@@ -123,12 +123,13 @@ impl Components {
                     break;
                 }
                 let u0 = u;
-                let mut a = 0.0f64;
                 while u < w && mrow[u] == OBSTACLE {
-                    let d = f64::from(drow[u]);
-                    a += d * d;
                     u += 1;
                 }
+                let a = drow[u0..u]
+                    .iter()
+                    .map(|&d| u64::from(u32::from(d) * u32::from(d)))
+                    .sum::<u64>() as f64;
                 let label = self.parent.len() as u32;
                 self.parent.push(label);
                 self.area.push(a * px_area);
