@@ -102,7 +102,22 @@ fn main() {
         "A1 is calibrated once on a ground-only frame of the set's level pose. `lz-attitude` gets"
     );
     println!(
-        "the true vehicle attitude; it does not apply to the forward set (no vehicle attitude).\n"
+        "the true vehicle attitude; it does not apply to the forward set (no vehicle attitude)."
+    );
+    println!(
+        "In the down-facing set the drop-off view dominates the FDR of the curve methods: the"
+    );
+    println!(
+        "envelope (a row maximum) takes the lower level as the ground, so the whole pit floor is"
+    );
+    println!(
+        "obstacle-labelled area called ground, while the upper floor reads as the obstacle; the"
+    );
+    println!(
+        "verdict is `unsafe` either way. RANSAC, which keeps the plane with the most points, picks"
+    );
+    println!(
+        "the upper floor there. The synthetic floors are exactly planar, which suits RANSAC.\n"
     );
     for set in &sets {
         println!("## {}\n", set.title);

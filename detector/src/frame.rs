@@ -83,7 +83,8 @@ pub enum FrameError {
         /// width × height.
         expected: usize,
     },
-    /// Focal lengths not positive or values not finite.
+    /// Focal lengths not positive, values not finite, or the principal point more than one
+    /// image size outside the image.
     #[error("invalid intrinsics: {0:?}")]
     BadIntrinsics(Intrinsics),
 }
@@ -124,7 +125,12 @@ impl<'a> DepthFrame<'a> {
                 expected,
             });
         }
-        if !intrinsics.is_valid() {
+        let (w, h) = (width as f64, height as f64);
+        let centre_ok = intrinsics.cx >= -w
+            && intrinsics.cx <= 2.0 * w
+            && intrinsics.cy >= -h
+            && intrinsics.cy <= 2.0 * h;
+        if !intrinsics.is_valid() || !centre_ok {
             return Err(FrameError::BadIntrinsics(intrinsics));
         }
         Ok(Self {
