@@ -48,7 +48,7 @@ fn main() {
         } else {
             60
         };
-        let mut run = |det: &mut Detector| {
+        let run = |det: &mut Detector| {
             if method == Method::LzAttitude {
                 det.detect_with_attitude(&view, scene.attitude).verdict
             } else {

@@ -2,7 +2,7 @@
 //!
 //! The mask is reduced to blocks of [`BLOCK`]×[`BLOCK`] pixels. A block is blocked when it
 //! holds a pixel of a size-filtered obstacle or when more than half of its pixels (sampled on
-//! every second row) have no reading (a hole is not known to be free). An exact Euclidean distance transform
+//! every fourth row) have no reading (a hole is not known to be free). An exact Euclidean distance transform
 //! (Felzenszwalb–Huttenlocher) over the block grid gives each free block's distance to the
 //! nearest blocked block, limited by the distance to the image border (the disc must be in
 //! view). The clearance in metres is that radius times depth/f at the block. The point is
@@ -56,8 +56,8 @@ impl LandingSearch {
         self.zsum.resize(n, 0);
         self.blocked.clear();
         self.blocked.resize(n, false);
-        // Block statistics from every second row (half the cost, 32 samples per block).
-        for v in (0..h).step_by(2) {
+        // Block statistics from every fourth row (16 samples per 8×8 block).
+        for v in (0..h).step_by(4) {
             let base = (v / BLOCK) * gw;
             let mrow = &mask[v * w..(v + 1) * w];
             let drow = frame.row(v);

@@ -60,6 +60,29 @@ fn next_obstacle(row: &[u8], mut u: usize) -> usize {
     u
 }
 
+/// Index just past the run of OBSTACLE bytes starting at `u`, skipping 16-byte blocks that
+/// are all obstacle.
+fn run_end(row: &[u8], mut u: usize) -> usize {
+    while u + 16 <= row.len() {
+        let block: &[u8; 16] = match row[u..u + 16].try_into() {
+            Ok(b) => b,
+            Err(_) => break,
+        };
+        if block
+            .iter()
+            .fold(0u8, |acc, &b| acc | (b != OBSTACLE) as u8)
+            != 0
+        {
+            break;
+        }
+        u += 16;
+    }
+    while u < row.len() && row[u] == OBSTACLE {
+        u += 1;
+    }
+    u
+}
+
 /// One horizontal run of obstacle pixels.
 #[derive(Debug, Clone, Copy)]
 struct Run {
@@ -123,9 +146,7 @@ impl Components {
                     break;
                 }
                 let u0 = u;
-                while u < w && mrow[u] == OBSTACLE {
-                    u += 1;
-                }
+                u = run_end(mrow, u);
                 let a = drow[u0..u]
                     .iter()
                     .map(|&d| u64::from(u32::from(d) * u32::from(d)))
