@@ -5,8 +5,8 @@ use crate::frame::DepthFrame;
 use crate::mask::{GROUND, OBSTACLE, UNKNOWN};
 use crate::rotate::RowMap;
 
-/// Fills `lo`/`hi` so that a reading D of row r is ground when lo[r] < D < hi[r], i.e.
-/// |D − expected[r]| < T(expected[r]). NaN or non-positive expectations admit no ground.
+/// Fills `lo`/`hi` so that a reading D of row r is ground when `lo[r] < D < hi[r]`, i.e.
+/// `|D − expected[r]| < T(expected[r])`. NaN or non-positive expectations admit no ground.
 pub fn bands(expected: &[f64], th: &Threshold, lo: &mut [u16], hi: &mut [u16]) {
     for ((&c, l), h) in expected.iter().zip(lo.iter_mut()).zip(hi.iter_mut()) {
         if c.is_finite() && c > 0.0 {

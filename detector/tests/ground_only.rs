@@ -83,3 +83,32 @@ fn level_view_curve_is_flat_at_the_height() {
     // The largest disc of a 640×480 view at 2 m is about 240 px = 0.83 m in radius.
     assert!(p.clearance_m > 0.7 && p.clearance_m < 0.9, "{p:?}");
 }
+
+#[test]
+fn isolated_noise_pixels_do_not_make_a_view_unsafe() {
+    // 0.5 % of the pixels replaced by outliers 0.3–1.5 m closer, scattered at random.
+    let scene = scenes::down_ground()
+        .into_iter()
+        .find(|s| s.name == "roll -10 pitch +10")
+        .unwrap();
+    let mut f = render(&scene, 12);
+    let mut s = 0x1234_5678_9abc_def0u64;
+    let n = f.depth.len();
+    for _ in 0..n / 200 {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        let i = (s % n as u64) as usize;
+        if f.depth[i] != 0 {
+            f.depth[i] -= 300 + (s >> 40) as u16 % 1200;
+        }
+    }
+    let r = detect(&mut detector(Method::Lz), &scene, &f);
+    assert_eq!(r.verdict, Verdict::Safe, "{:?}", r.reason);
+    assert!(
+        r.obstacle_fraction > 0.004,
+        "the outliers are still marked: {}",
+        r.obstacle_fraction
+    );
+    assert_eq!(r.obstacles, 0);
+}
