@@ -6,7 +6,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DQuat, DVec3};
-use sim::kinect::{Kinect, KinectConfig, RendererChoice};
+use sim::kinect::error_model::{ErrorApplier, ErrorContext};
+use sim::kinect::{CameraPose, Kinect, KinectConfig, RendererChoice};
 use sim::scene::{Material, Obstacle, Pit, Scene, Shape, SunPatch};
 
 fn scene() -> Scene {
@@ -80,7 +81,41 @@ fn bench_one(c: &mut Criterion, name: &str, choice: RendererChoice, cfg: &Kinect
     });
 }
 
+fn bench_error_model(c: &mut Criterion) {
+    let s = scene();
+    let cfg = KinectConfig::default();
+    let mut k = match Kinect::new(&s, &cfg, RendererChoice::Cpu, 1) {
+        Ok(k) => k,
+        Err(e) => {
+            eprintln!("error model: skipped ({e})");
+            return;
+        }
+    };
+    let pos = DVec3::new(0.0, 0.0, 2.0);
+    let q = DQuat::from_rotation_x(0.05);
+    k.capture_now(pos, q, 0.0);
+    let render = k.last_render().clone();
+    let applier = ErrorApplier::new(&cfg.errors, &s, 1);
+    let mut ctx = ErrorContext {
+        intrinsics: cfg.intrinsics(),
+        pose: CameraPose::from_vehicle(&cfg.mount, pos, q),
+        baseline_m: cfg.baseline_m,
+        frame_index: 0,
+    };
+    let mut mask = Vec::new();
+    let mut out = vec![0u16; render.z_m.len()];
+    c.bench_function("kinect_error_model_only_640x480", |b| {
+        b.iter(|| {
+            ctx.frame_index += 1;
+            applier.shadow_mask(&render, &ctx, &mut mask);
+            applier.apply(&render, &ctx, &mask, &mut out);
+            std::hint::black_box(out[0]);
+        })
+    });
+}
+
 fn kinect(c: &mut Criterion) {
+    bench_error_model(c);
     let full = KinectConfig::default();
     let ideal = KinectConfig::ideal();
     bench_one(c, "kinect_gpu_full_640x480", RendererChoice::Gpu, &full);

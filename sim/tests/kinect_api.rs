@@ -66,8 +66,10 @@ fn renderer_choice_parses() {
 
 #[test]
 fn validation_names_the_field() {
-    let mut c = KinectConfig::default();
-    c.fx = 0.0;
+    let c = KinectConfig {
+        fx: 0.0,
+        ..KinectConfig::default()
+    };
     assert_eq!(
         c.validate().unwrap_err().to_string(),
         "fx: expected a value > 0"
@@ -258,11 +260,13 @@ proptest! {
         roll in -180.0f64..180.0, pitch in -90.0f64..90.0, yaw in -180.0f64..180.0,
         seed in 0u64..1000,
     ) {
-        let mut c = KinectConfig::default();
-        c.width = 24;
-        c.height = 16;
-        c.fx = 22.0;
-        c.fy = 22.0;
+        let c = KinectConfig {
+            width: 24,
+            height: 16,
+            fx: 22.0,
+            fy: 22.0,
+            ..KinectConfig::default()
+        };
         let mut k = cpu(&cluttered(), &c, seed);
         k.capture(DVec3::new(x, y, z), att(roll, pitch, yaw), 0.0);
         if let Some(f) = k.poll(10.0) {

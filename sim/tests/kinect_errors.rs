@@ -75,7 +75,8 @@ fn check_shadow_with(choice: RendererChoice, method: ShadowMethod) {
     let (d, _) = shot(&mut k, DVec3::new(0.0, 0.0, 2.05), att(0.0, 0.0, 0.0));
     let kk = cfg.intrinsics();
     let w = cfg.width as usize;
-    let expected = cfg.fx * cfg.baseline_m * (1.0 / 1.0 - 1.0 / 2.0);
+    let (z1, z2) = (1.0, 2.0);
+    let expected = cfg.fx * cfg.baseline_m * (1.0 / z1 - 1.0 / z2);
     let edge = kk.cx; // world y = 0
     for v in [40usize, 240, 440] {
         let row = &d[v * w..(v + 1) * w];
@@ -152,11 +153,13 @@ fn sunlit_fraction(irradiance: f64) -> f64 {
         irradiance_w_m2: irradiance,
         yaw_deg: 0.0,
     });
-    let mut cfg = KinectConfig::default();
-    cfg.width = 160;
-    cfg.height = 120;
-    cfg.fx = 145.0;
-    cfg.fy = 145.0;
+    let cfg = KinectConfig {
+        width: 160,
+        height: 120,
+        fx: 145.0,
+        fy: 145.0,
+        ..KinectConfig::default()
+    };
     let mut k = cpu(&scene, &cfg, 9);
     let (d, _) = shot(&mut k, DVec3::new(0.0, 0.0, 2.0), att(0.0, 0.0, 0.0));
     d.iter().filter(|&&m| m != 0).count() as f64 / d.len() as f64

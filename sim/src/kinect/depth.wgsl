@@ -1,7 +1,8 @@
 // Kinect depth pass. Vertex positions are world metres; the view matrix maps world to the
-// camera optical frame (x right, y down, z forward). The colour target carries metric
-// optical-axis depth, the object id and |cos| of the incidence angle (camera pass), or only
-// the depth (projector pass).
+// camera optical frame (x right, y down, z forward). The camera pass writes an Rg32Uint
+// target: x = the f32 bits of the metric optical-axis depth, y = object id (low 16 bits) |
+// round(65535·|cos θ|) << 16 (8 bytes a pixel to read back). The projector pass writes only
+// the depth (R32Float).
 
 struct View {
     world_to_cam: mat4x4<f32>,
@@ -105,9 +106,10 @@ fn surface(f: VOut) -> Surface {
 }
 
 @fragment
-fn fs_camera(f: VOut) -> @location(0) vec4<f32> {
+fn fs_camera(f: VOut) -> @location(0) vec2<u32> {
     let s = surface(f);
-    return vec4<f32>(s.z, f32(f.id), s.cos_inc, 1.0);
+    let c = u32(round(clamp(s.cos_inc, 0.0, 1.0) * 65535.0));
+    return vec2<u32>(bitcast<u32>(s.z), (f.id & 0xffffu) | (c << 16u));
 }
 
 @fragment

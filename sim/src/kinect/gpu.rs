@@ -2,9 +2,9 @@
 //!
 //! Once: the scene is tessellated ([`super::mesh`]) into one vertex buffer; pits go to a
 //! storage buffer for the ground's discard test. Per frame: the ground quad under the camera
-//! is rewritten (6 vertices), one depth pass renders the camera view into an `Rgba32Float`
-//! target (depth, id, |cos θ|) and, with shadows on, a second pass renders the projector view
-//! into an `R32Float` target; both are copied into reused mappable buffers and read back into
+//! is rewritten (6 vertices), one depth pass renders the camera view into an `Rg32Uint`
+//! target (depth bits; id and |cos θ| packed) and, for the `projector_view` shadow method, a
+//! second pass renders the projector view into an `R32Float` target; both are copied into reused mappable buffers and read back into
 //! the caller's reused [`RenderOutput`]. Nothing is allocated per frame except wgpu's own
 //! command bookkeeping.
 //!
@@ -13,6 +13,7 @@
 //! (`mesa-vulkan-drivers` + `libvulkan1`) is a Vulkan adapter and works.
 
 use glam::{DMat3, DVec3};
+use rayon::prelude::*;
 
 use super::camera::{CameraPose, Intrinsics};
 use super::mesh::{GpuVertex, SceneMesh, KIND_GROUND};
@@ -75,16 +76,28 @@ fn gpu_err(e: impl std::fmt::Display) -> KinectError {
     KinectError::Gpu(e.to_string())
 }
 
-fn make_target(
-    device: &wgpu::Device,
-    layout: &wgpu::BindGroupLayout,
-    pits: &wgpu::Buffer,
+/// Size, format and label of one render target.
+struct TargetSpec<'a> {
     width: u32,
     height: u32,
     format: wgpu::TextureFormat,
     bytes_per_pixel: u32,
-    label: &str,
+    label: &'a str,
+}
+
+fn make_target(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    pits: &wgpu::Buffer,
+    spec: TargetSpec<'_>,
 ) -> Target {
+    let TargetSpec {
+        width,
+        height,
+        format,
+        bytes_per_pixel,
+        label,
+    } = spec;
     let size = wgpu::Extent3d {
         width,
         height,
@@ -174,10 +187,7 @@ impl GpuRenderer {
             ..Default::default()
         }))
         .map_err(|e| KinectError::NoAdapter(e.to_string()))?;
-        for f in [
-            wgpu::TextureFormat::Rgba32Float,
-            wgpu::TextureFormat::R32Float,
-        ] {
+        for f in [wgpu::TextureFormat::Rg32Uint, wgpu::TextureFormat::R32Float] {
             let feats = adapter.get_texture_format_features(f);
             if !feats
                 .allowed_usages
@@ -283,7 +293,7 @@ impl GpuRenderer {
                 cache: None,
             })
         };
-        let camera_pipeline = make_pipeline("fs_camera", wgpu::TextureFormat::Rgba32Float);
+        let camera_pipeline = make_pipeline("fs_camera", wgpu::TextureFormat::Rg32Uint);
         let projector_pipeline = make_pipeline("fs_projector", wgpu::TextureFormat::R32Float);
 
         let mesh = SceneMesh::build(scene);
@@ -338,21 +348,25 @@ impl GpuRenderer {
             &device,
             &bgl,
             &pits,
-            width,
-            height,
-            wgpu::TextureFormat::Rgba32Float,
-            16,
-            "kinect camera",
+            TargetSpec {
+                width,
+                height,
+                format: wgpu::TextureFormat::Rg32Uint,
+                bytes_per_pixel: 8,
+                label: "kinect camera",
+            },
         );
         let projector = make_target(
             &device,
             &bgl,
             &pits,
-            width,
-            height,
-            wgpu::TextureFormat::R32Float,
-            4,
-            "kinect projector",
+            TargetSpec {
+                width,
+                height,
+                format: wgpu::TextureFormat::R32Float,
+                bytes_per_pixel: 4,
+                label: "kinect projector",
+            },
         );
         let g = &scene.ground;
         Ok(GpuRenderer {
@@ -382,14 +396,15 @@ impl GpuRenderer {
     fn view_uniform(&self, pose: &CameraPose) -> ViewUniform {
         let r: DMat3 = pose.rotation().transpose();
         let t = -(r * pose.position_m);
-        let mut m = [[0f32; 4]; 4];
-        // Column-major for WGSL: m[col][row].
-        for col in 0..3 {
-            for row in 0..3 {
-                m[col][row] = r.col(col)[row] as f32;
-            }
-        }
-        m[3] = [t.x as f32, t.y as f32, t.z as f32, 1.0];
+        // Column-major for WGSL.
+        let m = glam::DMat4::from_cols(
+            r.x_axis.extend(0.0),
+            r.y_axis.extend(0.0),
+            r.z_axis.extend(0.0),
+            t.extend(1.0),
+        )
+        .as_mat4()
+        .to_cols_array_2d();
         let n_cam = r * self.ground_normal;
         let nc = -self.ground_normal.dot(pose.position_m);
         let k = &self.intrinsics;
@@ -570,24 +585,29 @@ impl GpuRenderer {
             let data = cam_slice.get_mapped_range().map_err(gpu_err)?;
             let row_bytes = self.camera.padded_row as usize;
             let bpp = self.camera.bytes_per_pixel as usize;
-            for v in 0..self.height as usize {
-                let row: &[f32] =
-                    bytemuck::cast_slice(&data[v * row_bytes..v * row_bytes + w * bpp]);
-                let base = v * w;
-                for u in 0..w {
-                    let z = row[4 * u];
-                    let i = base + u;
-                    if z > 0.0 {
-                        out.z_m[i] = z;
-                        out.id[i] = row[4 * u + 1] as u16;
-                        out.cos_incidence[i] = row[4 * u + 2];
-                    } else {
-                        out.z_m[i] = 0.0;
-                        out.id[i] = object_id::NONE;
-                        out.cos_incidence[i] = 0.0;
+            let bytes: &[u8] = &data;
+            out.z_m
+                .par_chunks_mut(w)
+                .zip(out.id.par_chunks_mut(w))
+                .zip(out.cos_incidence.par_chunks_mut(w))
+                .enumerate()
+                .for_each(|(v, ((zr, ir), cr))| {
+                    let row: &[u32] =
+                        bytemuck::cast_slice(&bytes[v * row_bytes..v * row_bytes + w * bpp]);
+                    for u in 0..w {
+                        let z = f32::from_bits(row[2 * u]);
+                        let packed = row[2 * u + 1];
+                        if z > 0.0 && z.is_finite() {
+                            zr[u] = z;
+                            ir[u] = (packed & 0xffff) as u16;
+                            cr[u] = (packed >> 16) as f32 * (1.0 / 65535.0);
+                        } else {
+                            zr[u] = 0.0;
+                            ir[u] = object_id::NONE;
+                            cr[u] = 0.0;
+                        }
                     }
-                }
-            }
+                });
         }
         self.camera.readback.unmap();
         if proj_pose.is_some() {

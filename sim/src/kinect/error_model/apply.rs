@@ -7,11 +7,12 @@ use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use super::blobs::BlobField;
+use super::fastmath::{acos_approx, round_fast, table_normal};
 use super::noise::{axial_sigma_m, lateral_sigma_px, quantise_depth_m};
 use super::{ErrorModel, ProjectorSide, ShadowMethod};
 use crate::kinect::camera::{CameraPose, Intrinsics};
 use crate::kinect::render::RenderOutput;
-use crate::rng::{hash4, mix64, normal_from_hash, stream};
+use crate::rng::{hash4, mix64, stream};
 use crate::scene::{Material, Scene};
 
 /// Salt of the material-dropout blob field.
@@ -69,13 +70,6 @@ pub struct ErrorContext {
     pub baseline_m: f64,
     /// Frame counter (for the per-pixel hash).
     pub frame_index: u64,
-}
-
-/// Approximately standard normal from a hash: Irwin–Hall sum of four 16-bit uniforms.
-#[inline]
-fn cheap_normal(h: u64) -> f64 {
-    let s = (h & 0xffff) + ((h >> 16) & 0xffff) + ((h >> 32) & 0xffff) + (h >> 48);
-    (s as f64 / 65536.0 - 2.0) * 3f64.sqrt()
 }
 
 impl ErrorApplier {
@@ -136,9 +130,10 @@ impl ErrorApplier {
                     // Projector on the right: s = 1/z − u/(f·b), running max from the right.
                     let col = if right { -(u as f64) } else { u as f64 } * inv_fb;
                     if z > 0.0 {
-                        let s = 1.0 / z + col;
-                        let dz = sh.tolerance_m + sh.tolerance_rel * z;
-                        let tol = dz / (z * (z + dz));
+                        let inv = 1.0 / z;
+                        let s = inv + col;
+                        // Depth tolerance dz as an inverse-depth tolerance (first order).
+                        let tol = (sh.tolerance_m + sh.tolerance_rel * z) * inv * inv;
                         mrow[u] = u8::from(best > s + tol);
                         best = best.max(s);
                     } else {
@@ -217,10 +212,10 @@ impl ErrorApplier {
         let (mut su, mut sv) = (u, v);
         // Lateral jitter: only across a discontinuity does the sample change.
         if m.lateral_jitter.enabled {
-            let theta0 = (r.cos_incidence[idx] as f64).clamp(0.0, 1.0).acos();
+            let theta0 = acos_approx(r.cos_incidence[idx] as f64);
             let sigma = lateral_sigma_px(&m.lateral_jitter, theta0);
-            let du = (sigma * cheap_normal(mix64(hash ^ 0x0a0a))).round() as i64;
-            let dv = (sigma * cheap_normal(mix64(hash ^ 0x0b0b))).round() as i64;
+            let du = round_fast(sigma * table_normal(mix64(hash ^ 0x0a0a))) as i64;
+            let dv = round_fast(sigma * table_normal(mix64(hash ^ 0x0b0b))) as i64;
             if du != 0 || dv != 0 {
                 let nu = (u as i64 + du).clamp(0, w as i64 - 1) as usize;
                 let nv = (v as i64 + dv).clamp(0, h as i64 - 1) as usize;
@@ -301,7 +296,7 @@ impl ErrorApplier {
         }
         let mut zq = z;
         if m.axial_noise.enabled {
-            let sigma = axial_sigma_m(&m.axial_noise, z, cos.acos());
+            let sigma = axial_sigma_m(&m.axial_noise, z, acos_approx(cos));
             let sigma_add = if m.quantisation.enabled {
                 let step = z * z / (m.quantisation.subpixel * k.fx * ctx.baseline_m);
                 (sigma * sigma - step * step / 12.0)
@@ -310,7 +305,7 @@ impl ErrorApplier {
             } else {
                 sigma
             };
-            zq += sigma_add * normal_from_hash(hash);
+            zq += sigma_add * table_normal(hash);
         }
         if m.quantisation.enabled {
             match quantise_depth_m(zq, k.fx, ctx.baseline_m, m.quantisation.subpixel) {
@@ -321,11 +316,11 @@ impl ErrorApplier {
         if zq <= 0.0 {
             return 0;
         }
-        let mm = (zq * 1000.0).round();
+        let mm = round_fast(zq * 1000.0);
         if m.range.enabled && (mm < m.range.min_m * 1000.0 || mm > m.range.max_m * 1000.0) {
             return 0;
         }
-        if mm >= 65535.0 || mm < 1.0 {
+        if !(1.0..65535.0).contains(&mm) {
             return 0;
         }
         mm as u16

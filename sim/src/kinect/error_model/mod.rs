@@ -16,6 +16,7 @@
 
 mod apply;
 mod blobs;
+pub mod fastmath;
 mod noise;
 
 pub use apply::{ErrorApplier, ErrorContext};

@@ -26,9 +26,10 @@ pub fn lateral_sigma_px(m: &LateralJitterModel, theta: f64) -> f64 {
 /// disparity is 0 (infinitely far).
 #[inline]
 pub fn quantise_depth_m(z: f64, focal_px: f64, baseline_m: f64, subpixel: f64) -> Option<f64> {
-    let fb = focal_px * baseline_m;
-    let d = (fb / z * subpixel).round() / subpixel;
-    (d > 0.0).then(|| fb / d)
+    // In 1/subpixel px units: n = round(f·b·subpixel / z), z = f·b·subpixel / n.
+    let fbs = focal_px * baseline_m * subpixel;
+    let n = super::fastmath::round_fast(fbs / z);
+    (n > 0.0).then(|| fbs / n)
 }
 
 #[cfg(test)]
