@@ -253,3 +253,30 @@ fn grazing_surfaces_return_nothing() {
         }
     }
 }
+
+#[test]
+fn epipolar_and_projector_view_shadows_agree_on_a_cluttered_scene() {
+    let scene = cluttered();
+    let mut a = KinectConfig::ideal();
+    a.errors.shadows.enabled = true;
+    let mut b = a.clone();
+    b.errors.shadows.method = ShadowMethod::ProjectorView;
+    let pos = DVec3::new(0.1, 0.1, 1.9);
+    let q = att(4.0, -6.0, 15.0);
+    let da = shot(&mut cpu(&scene, &a, 1), pos, q).0;
+    let db = shot(&mut cpu(&scene, &b, 1), pos, q).0;
+    let shadow_a = da.iter().filter(|&&d| d == 0).count();
+    let shadow_b = db.iter().filter(|&&d| d == 0).count();
+    assert!(shadow_b > 2_000, "the scene casts shadows: {shadow_b}");
+    let differ = da
+        .iter()
+        .zip(&db)
+        .filter(|(x, y)| (**x == 0) != (**y == 0))
+        .count();
+    // They differ only along band edges (sub-pixel sampling) and where an occluder outside
+    // the camera's view shades the image border (which only the projector view sees).
+    assert!(
+        differ * 10 < shadow_b,
+        "{differ} pixels differ ({shadow_a} vs {shadow_b} shadowed)"
+    );
+}

@@ -192,3 +192,30 @@ fn pit_reads_deeper_and_as_drop_off() {
     assert_eq!(ids[i], object_id::DROP_OFF);
     assert_eq!(d[i], 2400);
 }
+
+#[test]
+fn gpu_and_cpu_agree_on_sloped_ground_with_obstacles() {
+    let mut scene = cluttered();
+    scene.pits.clear();
+    scene.ground.slope_deg = 12.0;
+    scene.ground.slope_direction_deg = 35.0;
+    let cfg = KinectConfig::ideal();
+    let pos = DVec3::new(0.2, -0.1, 2.4);
+    let q = att(5.0, 8.0, -20.0);
+    let (dg, ig) = shot(&mut gpu(&scene, &cfg, 1), pos, q);
+    let (dc, ic) = shot(&mut cpu(&scene, &cfg, 1), pos, q);
+    let n = dg.len();
+    let both: Vec<usize> = (0..n).filter(|&i| dg[i] != 0 && dc[i] != 0).collect();
+    let close = both
+        .iter()
+        .filter(|&&i| (dg[i] as i32 - dc[i] as i32).abs() <= 2)
+        .count();
+    assert!(close as f64 >= 0.99 * both.len() as f64);
+    assert!((0..n).filter(|&i| ig[i] == ic[i]).count() as f64 >= 0.99 * n as f64);
+}
+
+#[test]
+fn kinect_can_move_between_threads() {
+    fn assert_send<T: Send>() {}
+    assert_send::<Kinect>();
+}
