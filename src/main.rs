@@ -21,6 +21,10 @@ enum Command {
     Render(cli::render::RenderArgs),
     /// Run a ground-plane / landing-zone detector on a 16-bit depth PNG.
     Detect(cli::detect::DetectArgs),
+    /// Run detectors over a folder of labelled frames and score them.
+    Eval(cli::eval::EvalArgs),
+    /// Serve a scenario's vehicle to a ground station over MAVLink, paced to the wall clock.
+    Serve(cli::serve::ServeArgs),
     /// Measure how fast each part runs on this machine.
     Bench(cli::bench::BenchArgs),
 }
@@ -42,6 +46,8 @@ fn main() -> ExitCode {
         Command::Run(args) => cli::run::run(args),
         Command::Render(args) => cli::render::run(args),
         Command::Detect(args) => cli::detect::run(args),
+        Command::Eval(args) => cli::eval::run(args),
+        Command::Serve(args) => cli::serve::run(args),
         Command::Bench(args) => cli::bench::run(args),
     };
     match result {

@@ -11,3 +11,5 @@ pub mod format;
 pub mod link;
 pub mod report;
 pub mod runner;
+pub mod serve;
+pub mod companion;

@@ -3,8 +3,10 @@
 
 pub mod bench;
 pub mod detect;
+pub mod eval;
 pub mod render;
 pub mod run;
+pub mod serve;
 
 use std::fmt;
 use std::process::ExitCode;

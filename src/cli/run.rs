@@ -20,6 +20,9 @@ pub struct RunArgs {
     /// Also write the MAVLink stream as OUT/flight.tlog.
     #[arg(long)]
     pub tlog: bool,
+    /// Depth renderer for scenarios with a camera: gpu, cpu or auto.
+    #[arg(long, default_value = "auto")]
+    pub renderer: String,
 }
 
 /// Runs `landsim run`.
@@ -31,9 +34,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     std::fs::create_dir_all(&out)
         .with_context(|| format!("creating output folder {}", out.display()))?;
+    let renderer = args
+        .renderer
+        .parse()
+        .map_err(|e: sim::kinect::KinectError| bad_input(format!("--renderer: {e}")))?;
     let options = RunOptions {
         seed: args.seed,
         tlog: args.tlog.then(|| out.join("flight.tlog")),
+        renderer,
     };
     let output = runner::run(&scenario, &options)
         .with_context(|| format!("running {}", args.scenario.display()))?;

@@ -175,6 +175,40 @@ fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), Scenar
             .map_err(|e| prefixed_error(path, source, "sensors.depth_camera", &e))?;
     }
     validate_mission(path, source, &file.mission)?;
+    if let Some(companion) = &file.companion {
+        companion
+            .validate()
+            .map_err(|e| prefixed_error(path, source, "companion", &e))?;
+        if !file.mission.is_empty() {
+            return Err(ScenarioError::invalid(
+                path,
+                source,
+                "mission",
+                "a scenario with a [companion] has no [[mission]] steps: the companion flies",
+            ));
+        }
+        if file.sensors.depth_camera.is_none() {
+            return Err(ScenarioError::invalid(
+                path,
+                source,
+                "sensors.depth_camera",
+                "the companion needs a [sensors.depth_camera] table (it may be empty)",
+            ));
+        }
+    }
+    if let Some(home) = &file.home {
+        let ok = (-90.0..=90.0).contains(&home.latitude_deg)
+            && (-180.0..=180.0).contains(&home.longitude_deg)
+            && home.altitude_m.is_finite();
+        if !ok {
+            return Err(ScenarioError::invalid(
+                path,
+                source,
+                "home",
+                "expected latitude_deg in [-90, 90], longitude_deg in [-180, 180], finite altitude_m",
+            ));
+        }
+    }
     let x = &file.expect;
     if !positive_finite(x.time_limit_s) {
         return Err(ScenarioError::invalid(
@@ -195,6 +229,7 @@ fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), Scenar
             x.hover_horizontal_rms_max_m,
         ),
         ("expect.hover_altitude_rms_max_m", x.hover_altitude_rms_max_m),
+        ("expect.min_obstacle_clearance_m", x.min_obstacle_clearance_m),
     ];
     for (field, value) in optional_limits {
         if let Some(value) = value {

@@ -29,12 +29,32 @@ pub struct ScenarioFile {
     /// Flight sensors and the depth camera.
     #[serde(default)]
     pub sensors: Sensors,
-    /// The mission steps, executed in order.
+    /// The mission steps, executed in order (empty when a `[companion]` flies the mission).
     #[serde(default)]
     pub mission: Vec<MissionStep>,
+    /// The landing companion: when present it flies the whole mission with the detector in
+    /// the loop (needs `[sensors.depth_camera]`, and no `[[mission]]` steps).
+    #[serde(default)]
+    pub companion: Option<crate::companion::config::CompanionConfig>,
+    /// Home position reported over MAVLink (GLOBAL_POSITION_INT, HOME_POSITION): the world
+    /// origin's latitude, longitude and altitude.
+    #[serde(default)]
+    pub home: Option<Home>,
     /// The checks that decide pass or fail.
     #[serde(default)]
     pub expect: Expect,
+}
+
+/// `[home]`: the geodetic position of the world origin.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Home {
+    /// Latitude, degrees north.
+    pub latitude_deg: f64,
+    /// Longitude, degrees east.
+    pub longitude_deg: f64,
+    /// Altitude above mean sea level, metres.
+    pub altitude_m: f64,
 }
 
 /// `[vehicle]`: where the vehicle starts and how it is configured.
@@ -302,6 +322,9 @@ pub struct Expect {
     /// The touchdown must not be on an obstacle (default true).
     #[serde(default = "default_true")]
     pub touchdown_not_on_obstacle: bool,
+    /// Minimum horizontal distance from the touchdown point to every obstacle, metres.
+    #[serde(default)]
+    pub min_obstacle_clearance_m: Option<f64>,
 }
 
 fn default_time_limit() -> f64 {
@@ -323,6 +346,7 @@ impl Default for Expect {
             hover_horizontal_rms_max_m: None,
             hover_altitude_rms_max_m: None,
             touchdown_not_on_obstacle: true,
+            min_obstacle_clearance_m: None,
         }
     }
 }

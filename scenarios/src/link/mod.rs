@@ -6,6 +6,7 @@
 //! framing, CRC and field packing a UDP or serial link would, and the bytes can be logged to a
 //! `.tlog` on the way.
 
+pub mod commands;
 pub mod tlog;
 
 use mavlink::dialects::ardupilotmega::MavMessage;

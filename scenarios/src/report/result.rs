@@ -34,6 +34,9 @@ pub struct TouchdownReport {
     pub on_obstacle: bool,
     /// The name of what it touched ("ground", "desk", "pit 1").
     pub surface: String,
+    /// Horizontal distance from the touchdown point to the nearest obstacle or drop-off,
+    /// metres; null when none is within the probe range (5 m).
+    pub clearance_m: Option<f64>,
 }
 
 /// A notable event during the run (mode changes, refusals, failsafes, mission steps).
@@ -64,6 +67,8 @@ pub struct RunResult {
     pub touchdown: Option<TouchdownReport>,
     /// The crash, if one was detected, in words.
     pub crash: Option<String>,
+    /// The landing point the companion committed to, world metres (null without one).
+    pub landing_point_m: Option<[f64; 3]>,
     /// Simulated seconds flown.
     pub sim_time_s: f64,
     /// Wall-clock seconds the run took (excluded from determinism comparisons).

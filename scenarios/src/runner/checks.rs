@@ -167,6 +167,24 @@ pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
             });
         }
     }
+    if let Some(limit) = expect.min_obstacle_clearance_m {
+        out.push(match seen.touchdown {
+            Some(t) => {
+                let value = t.clearance_m.unwrap_or(f64::INFINITY);
+                check(
+                    "min_obstacle_clearance_m",
+                    value >= limit && !t.on_obstacle,
+                    t.clearance_m,
+                    Some(limit),
+                    match t.clearance_m {
+                        Some(c) => format!("nearest obstacle {c:.2} m from the touchdown"),
+                        None => "no obstacle within 5 m of the touchdown".to_string(),
+                    },
+                )
+            }
+            None => needs_touchdown("min_obstacle_clearance_m"),
+        });
+    }
     if expect.touchdown_not_on_obstacle {
         if let Some(t) = seen.touchdown {
             out.push(check(

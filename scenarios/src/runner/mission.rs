@@ -3,10 +3,8 @@
 //! what the vehicle reports (its heartbeat, acknowledgements and position).
 
 use crate::format::schema::{FlightModeName, MissionStep};
-use mavlink::dialects::ardupilotmega::{
-    MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask,
-    COMMAND_LONG_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
-};
+use crate::link::commands;
+use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MavResult};
 
 /// What the script knows of the vehicle: the latest reported state.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -185,19 +183,8 @@ impl MissionScript {
     }
 
     fn command(&mut self, command: MavCmd, params: [f32; 7], now_s: f64) {
-        self.outbox.push(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: params[0],
-            param2: params[1],
-            param3: params[2],
-            param4: params[3],
-            param5: params[4],
-            param6: params[5],
-            param7: params[6],
-            command,
-            target_system: self.target_system,
-            target_component: 1,
-            confirmation: 0,
-        }));
+        self.outbox
+            .push(commands::command_long(self.target_system, command, params));
         self.phase = Phase::AwaitAck {
             command,
             sent_s: now_s,
@@ -205,43 +192,17 @@ impl MissionScript {
     }
 
     fn set_mode(&mut self, mode: FlightModeName, now_s: f64) {
-        self.command(
-            MavCmd::MAV_CMD_DO_SET_MODE,
-            [
-                MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32,
-                mode.custom_mode() as f32,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-            ],
-            now_s,
-        );
+        self.outbox
+            .push(commands::set_mode(self.target_system, mode.custom_mode()));
+        self.phase = Phase::AwaitAck {
+            command: MavCmd::MAV_CMD_DO_SET_MODE,
+            sent_s: now_s,
+        };
     }
 
     fn goto(&mut self, position_m: [f64; 3]) {
-        // LOCAL_NED: north = world y, east = world x, down = −altitude.
-        let ignore_velocity_accel_yaw = PositionTargetTypemask::POSITION_TARGET_TYPEMASK_VX_IGNORE
-            | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_VY_IGNORE
-            | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_VZ_IGNORE
-            | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AX_IGNORE
-            | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AY_IGNORE
-            | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AZ_IGNORE
-            | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_IGNORE
-            | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE;
-        self.outbox.push(MavMessage::SET_POSITION_TARGET_LOCAL_NED(
-            SET_POSITION_TARGET_LOCAL_NED_DATA {
-                x: position_m[1] as f32,
-                y: position_m[0] as f32,
-                z: -position_m[2] as f32,
-                type_mask: ignore_velocity_accel_yaw,
-                target_system: self.target_system,
-                target_component: 1,
-                coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
-                ..Default::default()
-            },
-        ));
+        self.outbox
+            .push(commands::position_target(self.target_system, position_m, None));
     }
 
     /// Advances the script at simulated time `v.time_s` given the vehicle's reported state.

@@ -21,8 +21,13 @@ use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
 use crate::link::{
     LinkError, Sender, GCS_COMPONENT_ID, GCS_SYSTEM_ID, VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID,
 };
+use crate::companion::{Companion, KeyFrame};
+use crate::link::COMPANION_COMPONENT_ID;
 use crate::report::{Event, RunResult, TouchdownReport};
+use autopilot_shim::endpoint::VehicleEndpoint;
+use autopilot_shim::mavlink::streams::GeoOrigin;
 use autopilot_shim::Autopilot;
+use sim::kinect::{Kinect, RendererChoice};
 use mavlink::dialects::ardupilotmega::{MavMessage, MavModeFlag};
 use mission::{MissionScript, MissionState, VehicleView};
 use sim::plant::Plant;
@@ -35,12 +40,24 @@ pub use vehicle::{VehicleSim, CONTROL_HZ, PHYSICS_HZ};
 const STEPS_PER_SAMPLE: u64 = (PHYSICS_HZ / SAMPLE_HZ) as u64;
 
 /// Options of one run.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct RunOptions {
     /// Overrides the scenario's seed.
     pub seed: Option<u64>,
     /// Write the MAVLink stream to this `.tlog`.
     pub tlog: Option<PathBuf>,
+    /// Which depth renderer the camera uses.
+    pub renderer: RendererChoice,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            seed: None,
+            tlog: None,
+            renderer: RendererChoice::Auto,
+        }
+    }
 }
 
 /// Why a run could not be carried out (as opposed to a check failing).
@@ -58,6 +75,9 @@ pub enum RunError {
     /// The in-process MAVLink link failed.
     #[error(transparent)]
     Link(#[from] LinkError),
+    /// The depth camera or the companion could not be set up.
+    #[error("companion: {0}")]
+    Companion(String),
     /// The telemetry log could not be written.
     #[error("telemetry log {path}: {source}")]
     Tlog {
@@ -75,11 +95,23 @@ pub struct RunOutput {
     pub result: RunResult,
     /// The sampled trajectory.
     pub samples: Vec<TrajectorySample>,
+    /// The companion's decision frames (empty without a companion).
+    pub key_frames: Vec<KeyFrame>,
 }
 
-/// The clients of the vehicle inside a run: the mission script and its in-process link.
+/// The landing companion with its camera and its end of the link.
+struct CompanionClient {
+    companion: Companion,
+    camera: Kinect,
+    sender: Sender,
+}
+
+/// The clients of the vehicle inside a run: the mission script, the optional companion and
+/// the in-process link between them and the vehicle's MAVLink endpoint.
 struct Clients {
     mission: MissionScript,
+    companion: Option<CompanionClient>,
+    endpoint: VehicleEndpoint,
     gcs: Sender,
     vehicle: Sender,
     tlog: Option<TlogWriter>,
@@ -135,13 +167,32 @@ impl Clients {
         self.view.landed = status.landed_state == autopilot_shim::LandedState::OnGround;
         self.mission.update(&self.view);
         let stamp = sim_time_to_tlog_us(now);
+        let time_us = (now * 1e6).round() as u64;
         for msg in self.mission.take_outbox() {
             let (header, decoded) = self.gcs.transfer(&msg, stamp, self.tlog.as_mut())?;
-            for reply in autopilot.handle_message(&header, &decoded) {
+            for reply in self.endpoint.handle(autopilot, &header, &decoded) {
                 self.deliver(&reply, stamp, now)?;
             }
         }
-        for msg in autopilot.take_outgoing() {
+        if let Some(c) = self.companion.as_mut() {
+            if let Some(frame) = c.camera.poll(now) {
+                c.companion.on_frame(frame, now);
+            }
+            c.companion.update(now);
+        }
+        let companion_out = self
+            .companion
+            .as_mut()
+            .map(|c| c.companion.take_outbox())
+            .unwrap_or_default();
+        for msg in companion_out {
+            let Some(c) = self.companion.as_mut() else { break };
+            let (header, decoded) = c.sender.transfer(&msg, stamp, self.tlog.as_mut())?;
+            for reply in self.endpoint.handle(autopilot, &header, &decoded) {
+                self.deliver(&reply, stamp, now)?;
+            }
+        }
+        for msg in self.endpoint.tick(autopilot, time_us) {
             self.deliver(&msg, stamp, now)?;
         }
         for (t, text) in self.mission.take_log() {
@@ -167,6 +218,9 @@ impl Clients {
             _ => {}
         }
         self.mission.on_message(&decoded, now);
+        if let Some(c) = self.companion.as_mut() {
+            c.companion.on_message(&decoded, now);
+        }
         Ok(())
     }
 }
@@ -185,6 +239,31 @@ impl Runner {
             None => None,
         };
         let time_limit_ticks = (file.expect.time_limit_s * f64::from(PHYSICS_HZ)).ceil() as u64;
+        let companion = match (&file.companion, &file.sensors.depth_camera) {
+            (Some(cfg), Some(camera_cfg)) => {
+                let camera = Kinect::new(&file.world.scene(), camera_cfg, options.renderer, seed)
+                    .map_err(|e| RunError::Companion(format!("depth camera: {e}")))?;
+                let start = file.vehicle.start_position_m;
+                let companion = Companion::new(
+                    cfg.clone(),
+                    camera_cfg.mount.clone(),
+                    VEHICLE_SYSTEM_ID,
+                    [start[0], start[1]],
+                )
+                .map_err(RunError::Companion)?;
+                Some(CompanionClient {
+                    companion,
+                    camera,
+                    sender: Sender::new(crate::link::COMPANION_SYSTEM_ID, COMPANION_COMPONENT_ID),
+                })
+            }
+            _ => None,
+        };
+        let origin = file.home.map_or_else(GeoOrigin::default, |h| GeoOrigin {
+            lat_deg: h.latitude_deg,
+            lon_deg: h.longitude_deg,
+            alt_m: h.altitude_m,
+        });
         Ok(Runner {
             name: scenario.name.clone(),
             seed,
@@ -192,6 +271,8 @@ impl Runner {
             sim,
             clients: Clients {
                 mission: MissionScript::new(file.mission.clone(), VEHICLE_SYSTEM_ID),
+                companion,
+                endpoint: VehicleEndpoint::new(origin),
                 gcs: Sender::new(GCS_SYSTEM_ID, GCS_COMPONENT_ID),
                 vehicle: Sender::new(VEHICLE_SYSTEM_ID, VEHICLE_COMPONENT_ID),
                 tlog,
@@ -256,6 +337,15 @@ impl Runner {
         if self.sim.plant().tick() % STEPS_PER_SAMPLE == 0 {
             self.record();
         }
+        if let Some(c) = self.clients.companion.as_mut() {
+            let tick = self.sim.plant().tick();
+            let period_ticks = (c.camera.period_s() * f64::from(PHYSICS_HZ)).round().max(1.0) as u64;
+            if tick % period_ticks == 0 {
+                let truth = self.sim.plant().truth();
+                c.camera
+                    .capture(truth.position_m, truth.attitude, self.sim.time_s());
+            }
+        }
         let clients = &mut self.clients;
         self.sim
             .step(|autopilot, now| clients.control_tick(autopilot, now))?;
@@ -268,19 +358,42 @@ impl Runner {
         if let Some(crash) = plant.crash() {
             return Some((Outcome::Crashed, describe_crash(crash, plant.scene())));
         }
-        match self.clients.mission.state() {
-            MissionState::Failed { reason } => {
-                return Some((Outcome::Aborted, reason.clone()));
+        if let Some(c) = &self.clients.companion {
+            use crate::companion::State;
+            match c.companion.state() {
+                State::Done => {
+                    let landed = self.flight_touchdown().is_some();
+                    return Some(if landed {
+                        (Outcome::Landed, "the companion landed the vehicle".to_string())
+                    } else {
+                        (Outcome::Completed, "the companion finished".to_string())
+                    });
+                }
+                State::Failed => {
+                    let why = c
+                        .companion
+                        .decisions()
+                        .last()
+                        .map_or("companion failed".to_string(), |d| d.reason.clone());
+                    return Some((Outcome::Aborted, why));
+                }
+                _ => {}
             }
-            MissionState::Done => {
-                let landed = !self.sim.autopilot().armed() && self.flight_touchdown().is_some();
-                return Some(if landed {
-                    (Outcome::Landed, "landed and disarmed".to_string())
-                } else {
-                    (Outcome::Completed, "mission complete".to_string())
-                });
+        } else {
+            match self.clients.mission.state() {
+                MissionState::Failed { reason } => {
+                    return Some((Outcome::Aborted, reason.clone()));
+                }
+                MissionState::Done => {
+                    let landed = !self.sim.autopilot().armed() && self.flight_touchdown().is_some();
+                    return Some(if landed {
+                        (Outcome::Landed, "landed and disarmed".to_string())
+                    } else {
+                        (Outcome::Completed, "mission complete".to_string())
+                    });
+                }
+                MissionState::Running { .. } => {}
             }
-            MissionState::Running { .. } => {}
         }
         if plant.tick() >= self.time_limit_ticks {
             return Some((Outcome::Timeout, "time limit reached".to_string()));
@@ -332,6 +445,7 @@ impl Runner {
             tilt_deg: t.tilt_deg,
             on_obstacle: t.on_obstacle,
             surface: surface_name(&scene, t.object),
+            clearance_m: obstacle_clearance(self.sim.plant(), t.position_m),
         });
         let disarm_delay_s = touchdown.as_ref().and_then(|t| {
             self.samples
@@ -359,6 +473,27 @@ impl Runner {
                 .map_err(|source| RunError::Tlog { path, source })?;
         }
         let passed = checks.iter().all(|c| c.passed);
+        let landing_point_m = self
+            .clients
+            .companion
+            .as_ref()
+            .and_then(|c| c.companion.chosen_landing_point());
+        let key_frames = match self.clients.companion.as_ref() {
+            Some(c) => {
+                for d in c.companion.decisions() {
+                    let frame = d.frame_index.map_or(String::new(), |i| format!(" [frame {i}]"));
+                    self.clients.events.push(Event {
+                        time_s: d.time_s,
+                        text: format!("companion → {}: {}{frame}", d.state, d.reason),
+                    });
+                }
+                c.companion.key_frames().to_vec()
+            }
+            None => Vec::new(),
+        };
+        self.clients
+            .events
+            .sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         let result = RunResult {
             scenario: self.name.clone(),
             seed: self.seed,
@@ -368,6 +503,7 @@ impl Runner {
             checks,
             touchdown,
             crash,
+            landing_point_m,
             sim_time_s,
             wall_time_s,
             real_time_factor: if wall_time_s > 0.0 {
@@ -384,6 +520,7 @@ impl Runner {
         Ok(RunOutput {
             result,
             samples: self.samples,
+            key_frames,
         })
     }
 }
@@ -403,6 +540,34 @@ pub fn surface_name(scene: &sim::scene::Scene, id: u16) -> String {
             _ => format!("object {other}"),
         },
     }
+}
+
+/// Horizontal distance from `point` to the nearest obstacle or drop-off wall: the shortest
+/// hit of horizontal rays in 72 directions at several heights above the terrain (probe range
+/// 5 m), or `None` when nothing is within range.
+pub fn obstacle_clearance(plant: &Plant, point: [f64; 3]) -> Option<f64> {
+    use sim::scene::object_id;
+    let ground = plant.scene().terrain_height_at(point[0], point[1]);
+    let mut best: Option<f64> = None;
+    for height in [0.02, 0.1, 0.3, 0.6, 1.0, 1.5] {
+        let origin = glam::DVec3::new(point[0], point[1], ground + height);
+        for k in 0..72 {
+            let a = f64::from(k) * std::f64::consts::TAU / 72.0;
+            let dir = glam::DVec3::new(a.cos(), a.sin(), 0.0);
+            if let Some((d, id)) = plant.ray_cast(origin, dir, 5.0) {
+                if id != object_id::GROUND && id != object_id::NONE {
+                    best = Some(best.map_or(d, |b: f64| b.min(d)));
+                }
+            }
+        }
+        // Looking down from just above: a drop-off right under the point counts as 0.
+        if let Some((_, id)) = plant.ray_cast(origin, glam::DVec3::NEG_Z, height + 0.05) {
+            if id == object_id::DROP_OFF {
+                best = Some(0.0);
+            }
+        }
+    }
+    best
 }
 
 /// A crash in words: what happened, where and against what.

@@ -1,0 +1,322 @@
+//! `landsim serve`: the scenario's world paced against the wall clock, with the autopilot
+//! listening on network MAVLink links so a ground station flies it.
+//!
+//! The loop is [`crate::runner::VehicleSim`] (the same plant, sensors and firmware as a
+//! run), with a [`VehicleEndpoint`] and [`Transports`] in place of the mission script: the
+//! scenario's `[[mission]]` is not played. Each 400 Hz control tick receives whatever the
+//! links hold, hands it to the endpoint, and sends the replies, the autopilot's own messages
+//! and the due telemetry streams. Between ticks the loop sleeps so that simulated time runs
+//! at `speedup` × wall time (it never runs ahead; when the machine cannot keep up it runs as
+//! fast as it can).
+//!
+//! The serve loop is the one place here that reads the wall clock — for pacing only; the
+//! simulation itself stays deterministic in its inputs, and those now include packet arrival
+//! ticks, which depend on the wall clock.
+
+use crate::format::schema::Outcome;
+use crate::format::Scenario;
+use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
+use crate::link::{VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID};
+use crate::report::{Event, RunResult, TouchdownReport};
+use crate::runner::trajectory::{self, TrajectorySample, SAMPLE_HZ};
+use crate::runner::{
+    attitude_deg, describe_crash, surface_name, RunError, VehicleSim, AIRBORNE_HEIGHT_M,
+    PHYSICS_HZ,
+};
+use autopilot_shim::endpoint::VehicleEndpoint;
+use autopilot_shim::mavlink::streams::GeoOrigin;
+use autopilot_shim::transport::{Address, Incoming, Signing, TransportError, Transports};
+use autopilot_shim::Autopilot;
+use mavlink::dialects::ardupilotmega::MavMessage;
+use mavlink::MavHeader;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Physics steps per trajectory sample.
+const STEPS_PER_SAMPLE: u64 = (PHYSICS_HZ / SAMPLE_HZ) as u64;
+
+/// Options of `landsim serve`.
+#[derive(Debug, Clone)]
+pub struct ServeOptions {
+    /// Links to open (default in the CLI: `tcpin:127.0.0.1:5760`).
+    pub addresses: Vec<Address>,
+    /// Simulated seconds per wall second (1 = real time).
+    pub speedup: f64,
+    /// Stop after this many simulated seconds (`None`: until stopped).
+    pub duration_s: Option<f64>,
+    /// Overrides the scenario's seed.
+    pub seed: Option<u64>,
+    /// Write every packet, both directions, to this `.tlog`.
+    pub tlog: Option<PathBuf>,
+    /// Where the world origin is on the earth.
+    pub origin: GeoOrigin,
+    /// MAVLink 2 signing.
+    pub signing: Option<Signing>,
+}
+
+/// Why serving failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    /// The vehicle could not be built.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// A link could not be opened or a message not encoded.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The speed-up is not a positive finite number.
+    #[error("speedup must be a positive number, got {0}")]
+    Speedup(f64),
+    /// The telemetry log could not be written.
+    #[error("telemetry log {path}: {source}")]
+    Tlog {
+        /// The log file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+/// What a served session produced.
+#[derive(Debug, Clone)]
+pub struct ServeOutput {
+    /// The report (`result.json`); `passed` means no crash.
+    pub result: RunResult,
+    /// The sampled trajectory (truth).
+    pub samples: Vec<TrajectorySample>,
+}
+
+/// The network side of the session: links, endpoint, sequence numbers, log, events.
+struct Session {
+    transports: Transports,
+    endpoint: VehicleEndpoint,
+    sequence: u8,
+    packets: u64,
+    tlog: Option<TlogWriter>,
+    tlog_path: Option<PathBuf>,
+    events: Vec<Event>,
+}
+
+impl Session {
+    fn log(&mut self, stamp: u64, bytes: &[u8]) -> Result<(), ServeError> {
+        if let Some(t) = self.tlog.as_mut() {
+            t.write_packet(stamp, bytes).map_err(|source| ServeError::Tlog {
+                path: self.tlog_path.clone().unwrap_or_default(),
+                source,
+            })?;
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, msg: &MavMessage, stamp: u64, now: f64) -> Result<(), ServeError> {
+        let header = MavHeader {
+            system_id: u32::from(VEHICLE_SYSTEM_ID),
+            component_id: VEHICLE_COMPONENT_ID,
+            sequence: self.sequence,
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        self.packets += 1;
+        if let Some(text) = autopilot_shim::mavlink::statustext_of(msg) {
+            self.events.push(Event {
+                time_s: now,
+                text: format!("autopilot: {text}"),
+            });
+        }
+        let bytes = self.transports.send(header, msg)?.to_vec();
+        self.log(stamp, &bytes)
+    }
+
+    /// One control tick: everything received in, everything due out.
+    fn control_tick(&mut self, ap: &mut Autopilot, now: f64) -> Result<(), ServeError> {
+        let stamp = sim_time_to_tlog_us(now);
+        let time_us = (now * 1e6).round() as u64;
+        for incoming in self.transports.receive() {
+            match incoming {
+                Incoming::Message {
+                    header,
+                    message,
+                    raw,
+                } => {
+                    self.packets += 1;
+                    self.log(stamp, &raw)?;
+                    for reply in self.endpoint.handle(ap, &header, &message) {
+                        self.send(&reply, stamp, now)?;
+                    }
+                }
+                Incoming::Undecodable {
+                    message_id,
+                    payload,
+                    raw,
+                    ..
+                } => {
+                    self.packets += 1;
+                    self.log(stamp, &raw)?;
+                    let seq = self.sequence;
+                    if let Some(bytes) = autopilot_shim::endpoint::unsupported_command_ack(
+                        ap, message_id, &payload, seq,
+                    ) {
+                        self.sequence = self.sequence.wrapping_add(1);
+                        self.packets += 1;
+                        self.transports.send_raw(&bytes);
+                        self.log(stamp, &bytes)?;
+                    }
+                }
+            }
+        }
+        for msg in self.endpoint.tick(ap, time_us) {
+            self.send(&msg, stamp, now)?;
+        }
+        Ok(())
+    }
+}
+
+fn sample(sim: &VehicleSim) -> TrajectorySample {
+    let plant = sim.plant();
+    let truth = plant.truth();
+    let status = sim.autopilot().status();
+    TrajectorySample {
+        time_s: plant.time_s(),
+        position_m: truth.position_m.to_array(),
+        velocity_mps: truth.velocity_mps.to_array(),
+        attitude_deg: attitude_deg(truth.attitude),
+        mode: status.mode.custom_mode(),
+        armed: status.armed,
+        battery_v: plant.battery().voltage_v,
+        target_m: status
+            .target_position
+            .map_or([f64::NAN; 3], |t| t.to_array()),
+    }
+}
+
+/// Serves `scenario` until `stop` is set, `duration_s` of simulated time has passed, or the
+/// vehicle crashes. `ready` is called once the links are open, with their bound addresses
+/// (so a caller that asked for port 0 learns the port).
+pub fn serve(
+    scenario: &Scenario,
+    options: &ServeOptions,
+    stop: &AtomicBool,
+    ready: impl FnOnce(&[String]),
+) -> Result<ServeOutput, ServeError> {
+    if !(options.speedup.is_finite() && options.speedup > 0.0) {
+        return Err(ServeError::Speedup(options.speedup));
+    }
+    let seed = options.seed.unwrap_or(scenario.file.seed);
+    let mut sim = VehicleSim::new(scenario, seed)?;
+    let transports = Transports::open(&options.addresses, options.signing.as_ref())?;
+    let tlog = match &options.tlog {
+        Some(path) => Some(TlogWriter::create(path).map_err(|source| ServeError::Tlog {
+            path: path.clone(),
+            source,
+        })?),
+        None => None,
+    };
+    let mut session = Session {
+        transports,
+        endpoint: VehicleEndpoint::new(options.origin),
+        sequence: 0,
+        packets: 0,
+        tlog,
+        tlog_path: options.tlog.clone(),
+        events: Vec::new(),
+    };
+    ready(&session.transports.local_addresses());
+    let limit_ticks = options
+        .duration_s
+        .map(|d| (d.max(0.0) * f64::from(PHYSICS_HZ)).ceil() as u64);
+    let mut samples = Vec::new();
+    let wall = Instant::now();
+    let mut stop_reason = "stopped".to_string();
+    loop {
+        let tick = sim.plant().tick();
+        if tick % STEPS_PER_SAMPLE == 0 {
+            samples.push(sample(&sim));
+        }
+        if stop.load(Ordering::Relaxed) {
+            stop_reason = "stopped by the user".into();
+            break;
+        }
+        if limit_ticks.is_some_and(|l| tick >= l) {
+            stop_reason = "duration reached".into();
+            break;
+        }
+        if sim.plant().crash().is_some() {
+            break;
+        }
+        let control = sim.is_control_tick();
+        sim.step(|ap, now| session.control_tick(ap, now))?;
+        if control {
+            let ahead = sim.time_s() / options.speedup - wall.elapsed().as_secs_f64();
+            if ahead > 0.0 {
+                std::thread::sleep(Duration::from_secs_f64(ahead.min(0.1)));
+            }
+        }
+    }
+    samples.push(sample(&sim));
+    let wall_time_s = wall.elapsed().as_secs_f64();
+    if let Some(log) = session.tlog.take() {
+        let path = log.path().to_path_buf();
+        log.finish()
+            .map_err(|source| ServeError::Tlog { path, source })?;
+    }
+    let scene = sim.plant().scene().clone();
+    let crash = sim.plant().crash().map(|c| describe_crash(c, &scene));
+    let touchdown = flight_touchdown(&sim, &samples).map(|t| TouchdownReport {
+        time_s: t.time_s,
+        position_m: t.position_m,
+        vertical_speed_mps: t.vertical_speed_mps,
+        horizontal_speed_mps: t.horizontal_speed_mps,
+        tilt_deg: t.tilt_deg,
+        on_obstacle: t.on_obstacle,
+        surface: surface_name(&scene, t.object),
+        clearance_m: crate::runner::obstacle_clearance(sim.plant(), t.position_m),
+    });
+    let (outcome, detail) = if let Some(c) = &crash {
+        (Outcome::Crashed, c.clone())
+    } else if touchdown.is_some() && !sim.autopilot().armed() {
+        (Outcome::Landed, format!("landed and disarmed; {stop_reason}"))
+    } else {
+        (Outcome::Completed, stop_reason)
+    };
+    let sim_time_s = sim.time_s();
+    let result = RunResult {
+        scenario: scenario.name.clone(),
+        seed,
+        passed: crash.is_none(),
+        outcome: outcome.as_str().to_string(),
+        outcome_detail: detail,
+        checks: Vec::new(),
+        touchdown,
+        crash,
+        landing_point_m: None,
+        sim_time_s,
+        wall_time_s,
+        real_time_factor: if wall_time_s > 0.0 {
+            sim_time_s / wall_time_s
+        } else {
+            f64::INFINITY
+        },
+        trajectory_sha256: trajectory::trajectory_sha256(&samples),
+        mavlink_packets: session.packets,
+        events: session.events,
+        landsim_version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    Ok(ServeOutput { result, samples })
+}
+
+/// The first gear contact after the vehicle was last above [`AIRBORNE_HEIGHT_M`] (the
+/// runner's rule).
+fn flight_touchdown<'a>(
+    sim: &'a VehicleSim,
+    samples: &[TrajectorySample],
+) -> Option<&'a sim::plant::Touchdown> {
+    let start_z = samples.first().map_or(0.0, |s| s.position_m[2]);
+    let last_airborne = samples
+        .iter()
+        .rev()
+        .find(|s| s.position_m[2] > start_z + AIRBORNE_HEIGHT_M)?
+        .time_s;
+    sim.plant()
+        .touchdowns()
+        .iter()
+        .find(|t| t.time_s >= last_airborne)
+}

@@ -1,0 +1,150 @@
+//! `landsim eval DIR`: run detectors over every labelled frame of a folder (the format of
+//! `detector::dataset`) and score them against the floor masks and `expect` notes.
+
+use super::{bad_input, Verdict};
+use detector::dataset::{self, LabelledFrame};
+use detector::realeval::{self, EvalMethod, Evaluator, FrameMetrics, MethodSummary, Targets};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `landsim eval`.
+#[derive(clap::Args, Debug)]
+pub struct EvalArgs {
+    /// Folder of labelled frames (each a folder with depth.png, meta.json and a floor mask
+    /// or an `expect` note).
+    pub dir: PathBuf,
+    /// a1 (calibrated on the emptiest frame), a2, a3 (forward-view model), a2-thesis,
+    /// a3-thesis, vdisp, ransac, or all (the side-by-side table).
+    #[arg(long, default_value = "a3")]
+    pub method: String,
+    /// Base ground threshold T0, mm.
+    #[arg(long, default_value_t = 30.0)]
+    pub threshold: f64,
+    /// Where to write eval.json and the overlays (default: no files).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Exit 1 unless A3 meets the targets: mean floor IoU >= 0.6, no frame below 0.3,
+    /// no negative frame with a forbidden verdict.
+    #[arg(long)]
+    pub check: bool,
+}
+
+#[derive(serde::Serialize)]
+struct EvalJson<'a> {
+    dataset: String,
+    threshold_mm: f64,
+    a1_calibrated_on: Option<String>,
+    targets: Targets,
+    summaries: &'a [MethodSummary],
+    frames: &'a [FrameMetrics],
+    check_failures: &'a [String],
+}
+
+fn fmt_opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("-".into(), |x| format!("{x:.digits$}"))
+}
+
+fn load(dir: &Path) -> anyhow::Result<Vec<LabelledFrame>> {
+    let paths = dataset::list_frames(dir).map_err(|e| bad_input(e.to_string()))?;
+    paths.iter().map(|p| dataset::read_frame(p).map_err(|e| bad_input(e.to_string()))).collect()
+}
+
+/// Runs `landsim eval`.
+pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
+    let methods: Vec<EvalMethod> = if args.method == "all" {
+        EvalMethod::ALL.to_vec()
+    } else {
+        vec![EvalMethod::parse(&args.method).ok_or_else(|| {
+            bad_input(format!("unknown method '{}' (a1, a2, a3, a2-thesis, a3-thesis, vdisp, ransac, all)", args.method))
+        })?]
+    };
+    let frames = load(&args.dir)?;
+    let cal = realeval::calibrate_a1(&frames, 5000);
+    let mut ev = Evaluator::new(args.threshold, cal.as_ref().map(|c| c.1)).map_err(|e| bad_input(e.to_string()))?;
+    if let Some(out) = &args.out {
+        std::fs::create_dir_all(out)?;
+    }
+    let mut rows = Vec::new();
+    println!("{:<20} {:<10} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6} {:>8} {:>8}", "frame", "method", "IoU", "recall", "obs.pr", "valid", "rms mm", "roll", "verdict", "ms");
+    for m in &methods {
+        if *m == EvalMethod::A1 && cal.is_none() {
+            println!("a1: skipped (no labelled frame to calibrate on)");
+            continue;
+        }
+        for f in &frames {
+            let (res, met) = ev.run(f, *m)?;
+            let verdict = format!("{:?}", met.verdict).to_lowercase();
+            let note = match met.expect_met {
+                Some(true) => " (expect met)",
+                Some(false) => " (EXPECT MISSED)",
+                None => "",
+            };
+            println!(
+                "{:<20} {:<10} {:>6} {:>7} {:>7} {:>6.3} {:>8} {:>6.1} {:>8} {:>8.1}{note}",
+                met.frame,
+                m.name(),
+                fmt_opt(met.floor_iou, 3),
+                fmt_opt(met.floor_recall, 3),
+                fmt_opt(met.obstacle_precision, 3),
+                met.valid_fraction,
+                fmt_opt(met.fit_rms_mm, 1),
+                met.roll_deg,
+                verdict,
+                met.time_ms
+            );
+            if let Some(out) = &args.out {
+                let png = out.join(format!("{}_{}.png", f.name, m.name()));
+                realeval::write_rgb_png(&png, f.width, f.height, &realeval::render_overlay(f, &res.mask))?;
+            }
+            rows.push(met);
+        }
+    }
+    let summaries: Vec<MethodSummary> = methods.iter().map(|&m| realeval::summarise(m, &rows)).filter(|s| rows.iter().any(|r| r.method == s.method)).collect();
+    println!("\n{:<10} {:>9} {:>8} {:<20} {:>8} {:>8} {:>9}", "method", "mean IoU", "min IoU", "worst frame", "recall", "obs.pr", "negatives");
+    for s in &summaries {
+        println!(
+            "{:<10} {:>9.3} {:>8.3} {:<20} {:>8.3} {:>8.3} {:>6}/{}",
+            s.method.name(),
+            s.mean_floor_iou,
+            s.min_floor_iou,
+            s.worst_frame,
+            s.mean_floor_recall,
+            s.mean_obstacle_precision,
+            s.negatives_met,
+            s.negatives
+        );
+    }
+    let targets = Targets::default();
+    let mut failures = Vec::new();
+    if args.check {
+        match summaries.iter().find(|s| s.method == EvalMethod::A3) {
+            Some(s) => failures = targets.misses(s),
+            None => failures.push("--check judges a3: run with --method a3 or all".into()),
+        }
+    }
+    if let Some(out) = &args.out {
+        let json = EvalJson {
+            dataset: args.dir.display().to_string(),
+            threshold_mm: args.threshold,
+            a1_calibrated_on: cal.map(|c| c.0),
+            targets,
+            summaries: &summaries,
+            frames: &rows,
+            check_failures: &failures,
+        };
+        let p = out.join("eval.json");
+        let tmp = out.join("eval.json.tmp");
+        std::fs::write(&tmp, serde_json::to_string_pretty(&json)? + "\n")?;
+        std::fs::rename(&tmp, &p)?;
+        println!("wrote {}", p.display());
+    }
+    if args.check {
+        if failures.is_empty() {
+            println!("check: a3 meets the targets (mean IoU >= 0.6, every frame >= 0.3, negatives not safe)");
+        } else {
+            for f in &failures {
+                println!("check FAILED: {f}");
+            }
+        }
+    }
+    Ok(Verdict::from_ok(failures.is_empty()))
+}
