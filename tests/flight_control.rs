@@ -3,15 +3,16 @@
 //! STABILIZE roll step, ALT_HOLD altitude step, battery failsafe, pre-arm refusal, and a
 //! `land_10m`-like flight. Bounds are justified next to each assertion.
 
-mod support;
+#[path = "support/flight.rs"]
+mod flight;
 
 use autopilot_shim::control::attitude::euler;
 use autopilot_shim::failsafe::Failsafe;
 use autopilot_shim::params::Params;
 use autopilot_shim::{LandedState, Mode, PilotInput};
+use flight::Flight;
 use sim::plant::PlantConfig;
 use sim::sensors::SensorsConfig;
-use support::flight::Flight;
 
 const WEIGHT_PER_ROTOR_N: f64 = 2.4 * 9.81 / 4.0;
 
@@ -21,7 +22,10 @@ fn rise_and_overshoot(samples: &[(f64, f64)], y0: f64, y1: f64) -> (f64, f64) {
     let frac = |y: f64| (y - y0) / step;
     let t10 = samples.iter().find(|(_, y)| frac(*y) >= 0.1).map(|s| s.0);
     let t90 = samples.iter().find(|(_, y)| frac(*y) >= 0.9).map(|s| s.0);
-    let peak = samples.iter().map(|(_, y)| frac(*y)).fold(f64::MIN, f64::max);
+    let peak = samples
+        .iter()
+        .map(|(_, y)| frac(*y))
+        .fold(f64::MIN, f64::max);
     match (t10, t90) {
         (Some(a), Some(b)) => (b - a, (peak - 1.0).max(0.0)),
         _ => (f64::INFINITY, peak - 1.0),
@@ -52,8 +56,16 @@ fn hover_each_rotor_carries_a_quarter_of_the_weight() {
     for (i, s) in sum.iter().enumerate() {
         let mean = s / n;
         let err = (mean - WEIGHT_PER_ROTOR_N).abs() / WEIGHT_PER_ROTOR_N;
-        eprintln!("motor {}: {mean:.3} N ({:+.2} %)", i + 1, 100.0 * (mean / WEIGHT_PER_ROTOR_N - 1.0));
-        assert!(err < 0.02, "motor {}: {mean:.3} N vs {WEIGHT_PER_ROTOR_N:.3} N", i + 1);
+        eprintln!(
+            "motor {}: {mean:.3} N ({:+.2} %)",
+            i + 1,
+            100.0 * (mean / WEIGHT_PER_ROTOR_N - 1.0)
+        );
+        assert!(
+            err < 0.02,
+            "motor {}: {mean:.3} N vs {WEIGHT_PER_ROTOR_N:.3} N",
+            i + 1
+        );
     }
 }
 
@@ -76,7 +88,10 @@ fn roll_step_in_stabilize() {
         true
     });
     let (rise, overshoot) = rise_and_overshoot(&log, r0, step);
-    eprintln!("roll step 10°: rise {rise:.3} s, overshoot {:.1} %", overshoot * 100.0);
+    eprintln!(
+        "roll step 10°: rise {rise:.3} s, overshoot {:.1} %",
+        overshoot * 100.0
+    );
     // ATC_INPUT_TC = 0.15 s shapes the target as a first-order lag (10–90 % in
     // ln 9 · 0.15 = 0.33 s after a 0.06 s ATC_ACCEL_R_MAX ramp). Angle P 4.5/s with rate
     // feed-forward tracks it; the rate integrator charged during the motor lag (τ 0.04 s)
@@ -158,26 +173,32 @@ fn battery_drain_triggers_land() {
 
 #[test]
 fn prearm_refuses_with_a_reason() {
-    // GUIDED without any position fix: "PreArm: Need Position Estimate"
     let mut f = Flight::new();
     f.drop_fixes = true;
     f.run_for(2.0);
-    assert!(f.ap.set_mode(Mode::Guided).is_err(), "GUIDED needs a position");
-    let why = f.ap.status().prearm_failure;
-    assert!(why.is_none(), "STABILIZE at low throttle is armable: {why:?}");
-    // STABILIZE with the throttle up: "Arm: Throttle too high"
+    // GUIDED needs a position estimate: the mode change itself is refused
+    assert!(f.ap.set_mode(Mode::Guided).is_err());
+    f.tick(); // collects the STATUSTEXTs
+    assert!(f.texts().iter().any(|t| t.contains("requires position")));
+    // STABILIZE with the throttle stick at mid: "Arm: Throttle too high"
+    let err = f.ap.arm(false).unwrap_err();
+    assert_eq!(err, "Arm: Throttle too high");
+    assert!(!f.ap.armed());
+    f.tick();
+    assert!(f.texts().iter().any(|t| t == "Arm: Throttle too high"));
+    // throttle down: armable; but not with the pack below BATT_ARM_VOLT
     f.ap.set_pilot_input(PilotInput {
-        throttle: 0.6,
+        throttle: 0.0,
         ..PilotInput::default()
     });
+    assert_eq!(f.ap.status().prearm_failure, None);
+    f.ap.set_param("BATT_ARM_VOLT", 13.0).unwrap();
     let err = f.ap.arm(false).unwrap_err();
-    assert!(err.contains("Throttle too high"), "{err}");
-    assert!(!f.ap.armed());
-    assert!(f.texts().iter().any(|t| t.contains("Throttle too high")));
-    // with fixes: GUIDED arms
+    assert!(err.contains("below minimum arming voltage"), "{err}");
+    f.ap.set_param("BATT_ARM_VOLT", 10.5).unwrap();
+    // with fixes again GUIDED arms
     f.drop_fixes = false;
     f.run_for(2.0);
-    f.centre_sticks();
     f.ap.set_mode(Mode::Guided).unwrap();
     f.ap.arm(false).unwrap();
     assert!(f.ap.armed());
@@ -206,7 +227,11 @@ fn land_10m_touches_down_slowly_and_disarms() {
         t_disarm - td.time_s
     );
     // LAND_SPEED 0.5 m/s final descent; ≤ 0.6 m/s leaves 0.1 m/s for tracking error
-    assert!(td.vertical_speed_mps <= 0.6, "touchdown {:.2} m/s", td.vertical_speed_mps);
+    assert!(
+        td.vertical_speed_mps <= 0.6,
+        "touchdown {:.2} m/s",
+        td.vertical_speed_mps
+    );
     // land detector: 1 s of lower-limit, still, slow; plus the touchdown throttle cut
     assert!(t_disarm - td.time_s <= 3.0);
     assert_eq!(f.ap.status().landed_state, LandedState::OnGround);

@@ -1,7 +1,7 @@
 //! The autopilot: one [`Autopilot::update`] per 400 Hz loop, MAVLink in and out.
 
-use glam::{DQuat, DVec3};
 use ::mavlink::dialects::ardupilotmega::MavMessage;
+use glam::{DQuat, DVec3};
 
 use crate::arming::{prearm_check, ArmingInputs};
 use crate::control::attitude::{euler, AttitudeConfig, AttitudeController};
@@ -222,9 +222,8 @@ impl Autopilot {
         let mut next = self.params.clone();
         next.set(name, value)?;
         if let Err(AutopilotError::Params(why)) = check_params(&next) {
-            return Err(ParamError::Line {
-                file: "PARAM_SET".into(),
-                line: 0,
+            return Err(ParamError::Inconsistent {
+                name: name.to_string(),
                 message: why,
             });
         }
@@ -240,6 +239,15 @@ impl Autopilot {
     /// Set the pilot sticks used by STABILIZE, ALT_HOLD and LOITER.
     pub fn set_pilot_input(&mut self, input: PilotInput) {
         self.pilot = input.sanitised();
+    }
+
+    /// Align the estimated heading (ENU yaw, rad, counter-clockwise from east) — what a
+    /// compass would provide; call before arming when the vehicle does not start facing
+    /// east. Non-finite values are ignored.
+    pub fn set_heading(&mut self, yaw_rad: f64) {
+        self.est.set_heading(yaw_rad);
+        self.estimate = self.est.estimate();
+        self.att.reset_target(self.estimate.attitude, true);
     }
 
     /// Current estimate.
@@ -288,7 +296,14 @@ impl Autopilot {
             &self.params,
             est,
             dt,
-            (self.hover, self.land, self.limits, self.home, self.pilot, self.now_us),
+            (
+                self.hover,
+                self.land,
+                self.limits,
+                self.home,
+                self.pilot,
+                self.now_us,
+            ),
         )
     }
 
@@ -400,7 +415,10 @@ impl Autopilot {
         let why = if !alt_m.is_finite() || alt_m <= 0.0 {
             Some(format!("Takeoff: bad altitude {alt_m}"))
         } else if self.mode != Mode::Guided {
-            Some(format!("Takeoff: not in GUIDED (mode {})", self.mode.name()))
+            Some(format!(
+                "Takeoff: not in GUIDED (mode {})",
+                self.mode.name()
+            ))
         } else if !self.armed {
             Some("Takeoff: not armed".to_string())
         } else if !self.land.landed() {
@@ -456,9 +474,7 @@ impl Autopilot {
         } else {
             match &self.state {
                 ModeState::Land(_) => LandedState::Landing,
-                ModeState::Rtl(r) if matches!(r.stage(), RtlStage::Land(_)) => {
-                    LandedState::Landing
-                }
+                ModeState::Rtl(r) if matches!(r.stage(), RtlStage::Land(_)) => LandedState::Landing,
                 ModeState::Guided(g) if g.taking_off() => LandedState::Takeoff,
                 _ => LandedState::InAir,
             }
@@ -528,11 +544,8 @@ impl Autopilot {
             .is_none_or(|t| self.now_us.saturating_sub(t) >= 1_000_000);
         if due {
             self.last_heartbeat_us = Some(self.now_us);
-            let hb = link::heartbeat::heartbeat(
-                self.mode,
-                self.armed,
-                !self.fs.active().is_empty(),
-            );
+            let hb =
+                link::heartbeat::heartbeat(self.mode, self.armed, !self.fs.active().is_empty());
             self.outgoing.push(hb);
         }
     }
@@ -568,10 +581,8 @@ impl Autopilot {
             };
             match target {
                 Some(Mode::Land) if self.mode == Mode::Land => {
-                    if fs == Failsafe::PositionLost {
-                        if let ModeState::Land(l) = &mut self.state {
-                            l.release_position();
-                        }
+                    if let (Failsafe::PositionLost, ModeState::Land(l)) = (fs, &mut self.state) {
+                        l.release_position();
                     }
                 }
                 Some(m) if m != self.mode => self.enter_mode(m),
@@ -617,13 +628,10 @@ impl Autopilot {
             self.ctl.reset();
         }
         match demand.yaw {
-            YawDemand::Rate(r) => self.att.input_angle_and_yaw_rate(
-                &self.att_cfg,
-                demand.roll,
-                demand.pitch,
-                r,
-                dt,
-            ),
+            YawDemand::Rate(r) => {
+                self.att
+                    .input_angle_and_yaw_rate(&self.att_cfg, demand.roll, demand.pitch, r, dt)
+            }
             YawDemand::Heading(h) => {
                 self.att
                     .input_angle_and_yaw(&self.att_cfg, demand.roll, demand.pitch, h, dt)
@@ -655,11 +663,7 @@ impl Autopilot {
             self.flying = false;
         }
         self.learn_hover(demand.throttle, dt);
-        let mut out = [0.0; 4];
-        for i in 0..4 {
-            out[i] = self.curve.actuator(thrust[i], lift);
-        }
-        out
+        thrust.map(|t| self.curve.actuator(t, lift))
     }
 
     fn learn_hover(&mut self, throttle: f64, dt: f64) {

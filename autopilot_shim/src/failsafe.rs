@@ -120,8 +120,18 @@ impl FailsafeState {
         let low_mah = p.v(P::BATT_LOW_MAH) > 0.0
             && p.v(P::BATT_CAPACITY) > 0.0
             && remaining < p.v(P::BATT_LOW_MAH);
-        let low_v = timed(&mut self.low_since_us, v < p.v(P::BATT_LOW_VOLT), i.now_us, timer_us);
-        let crit_v = timed(&mut self.crit_since_us, v < p.v(P::BATT_CRT_VOLT), i.now_us, timer_us);
+        let low_v = timed(
+            &mut self.low_since_us,
+            v < p.v(P::BATT_LOW_VOLT),
+            i.now_us,
+            timer_us,
+        );
+        let crit_v = timed(
+            &mut self.crit_since_us,
+            v < p.v(P::BATT_CRT_VOLT),
+            i.now_us,
+            timer_us,
+        );
         let batt_action = |x: f64| match x.round() as i64 {
             1 => FailsafeAction::Land,
             2 => FailsafeAction::Rtl,
@@ -129,7 +139,10 @@ impl FailsafeState {
         };
         if crit_v && !self.is_active(Failsafe::BatteryCritical) {
             self.active.push(Failsafe::BatteryCritical);
-            new.push((Failsafe::BatteryCritical, batt_action(p.v(P::BATT_FS_CRT_ACT))));
+            new.push((
+                Failsafe::BatteryCritical,
+                batt_action(p.v(P::BATT_FS_CRT_ACT)),
+            ));
         }
         if (low_v || low_mah) && !self.is_active(Failsafe::BatteryLow) {
             self.active.push(Failsafe::BatteryLow);
@@ -153,9 +166,9 @@ impl FailsafeState {
         }
         // GCS
         let gcs_en = p.v(P::FS_GCS_ENABLE).round() as i64;
-        let silent = i.last_gcs_us.is_some_and(|t| {
-            i.now_us.saturating_sub(t) as f64 * 1e-6 > p.v(P::FS_GCS_TIMEOUT)
-        });
+        let silent = i
+            .last_gcs_us
+            .is_some_and(|t| i.now_us.saturating_sub(t) as f64 * 1e-6 > p.v(P::FS_GCS_TIMEOUT));
         if i.armed && gcs_en > 0 && silent {
             if !self.is_active(Failsafe::GcsLost) {
                 self.active.push(Failsafe::GcsLost);
@@ -210,7 +223,10 @@ mod tests {
             let t = k as u64 * 2500;
             let v = if k < 400 { 12.0 } else { 10.0 };
             let new = fs.update(&p, &inputs(t, v), dt);
-            if new.iter().any(|(f, a)| *f == Failsafe::BatteryLow && *a == FailsafeAction::Land) {
+            if new
+                .iter()
+                .any(|(f, a)| *f == Failsafe::BatteryLow && *a == FailsafeAction::Land)
+            {
                 fired_at = Some(t as f64 * 1e-6);
             }
         }

@@ -67,7 +67,8 @@ impl LandDetector {
         let ok = i.motors_at_lower_limit
             && self.accel_filt.length() <= LAND_DETECTOR_ACCEL_MAX
             && i.climb_rate.abs() < LAND_DETECTOR_VEL_MAX
-            && i.rangefinder_alt.is_none_or(|r| r < LAND_RANGEFINDER_MIN_ALT);
+            && i.rangefinder_alt
+                .is_none_or(|r| r < LAND_RANGEFINDER_MIN_ALT);
         if ok {
             self.held_s += dt;
         } else {

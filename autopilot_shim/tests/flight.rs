@@ -34,7 +34,11 @@ fn hover_each_rotor_carries_a_quarter_of_the_weight() {
     for (i, s) in sum.iter().enumerate() {
         let mean = s / n;
         let err = (mean - WEIGHT_PER_ROTOR_N).abs() / WEIGHT_PER_ROTOR_N;
-        assert!(err < 0.02, "motor {}: {mean:.3} N vs {WEIGHT_PER_ROTOR_N:.3} N", i + 1);
+        assert!(
+            err < 0.02,
+            "motor {}: {mean:.3} N vs {WEIGHT_PER_ROTOR_N:.3} N",
+            i + 1
+        );
     }
     assert!((rig.quad.position().z - 5.0).abs() < 0.3);
     // learned hover thrust ≈ weight / (4 · full thrust at MOT_BAT_VOLT_MAX)
@@ -50,7 +54,10 @@ fn rise_and_overshoot(samples: &[(f64, f64)], y0: f64, y1: f64) -> (f64, f64) {
     let frac = |y: f64| (y - y0) / step;
     let t10 = samples.iter().find(|(_, y)| frac(*y) >= 0.1).map(|s| s.0);
     let t90 = samples.iter().find(|(_, y)| frac(*y) >= 0.9).map(|s| s.0);
-    let peak = samples.iter().map(|(_, y)| frac(*y)).fold(f64::MIN, f64::max);
+    let peak = samples
+        .iter()
+        .map(|(_, y)| frac(*y))
+        .fold(f64::MIN, f64::max);
     match (t10, t90) {
         (Some(a), Some(b)) => (b - a, (peak - 1.0).max(0.0)),
         _ => (f64::INFINITY, peak - 1.0),
@@ -87,8 +94,15 @@ fn roll_step_in_stabilize_rises_like_the_input_shaping() {
     assert!((0.15..0.45).contains(&rise), "rise {rise:.3} s");
     assert!(overshoot <= 0.15, "overshoot {:.1} %", overshoot * 100.0);
     let settled = log.last().unwrap().1;
-    assert!((settled - step).abs() < 1.5f64.to_radians(), "settles at {}", settled.to_degrees());
-    eprintln!("roll step: rise {rise:.3} s, overshoot {:.1} %", overshoot * 100.0);
+    assert!(
+        (settled - step).abs() < 1.5f64.to_radians(),
+        "settles at {}",
+        settled.to_degrees()
+    );
+    eprintln!(
+        "roll step: rise {rise:.3} s, overshoot {:.1} %",
+        overshoot * 100.0
+    );
 }
 
 #[test]
@@ -127,9 +141,15 @@ fn altitude_step_in_alt_hold() {
     // 0.15 m (baro noise 0.1 m).
     assert!(v_rise < 0.8, "climb-rate rise {v_rise:.2} s");
     assert!(overshoot_m <= 0.3, "overshoot {overshoot_m:.2} m");
-    assert!((z_end - target).abs() < 0.15, "ends {z_end:.2} vs {target:.2}");
+    assert!(
+        (z_end - target).abs() < 0.15,
+        "ends {z_end:.2} vs {target:.2}"
+    );
     assert!(target - z0 > 3.0, "climbed {:.2} m", target - z0);
-    eprintln!("alt step: {:.2} m, climb-rate rise {v_rise:.2} s, overshoot {overshoot_m:.2} m", target - z0);
+    eprintln!(
+        "alt step: {:.2} m, climb-rate rise {v_rise:.2} s, overshoot {overshoot_m:.2} m",
+        target - z0
+    );
 }
 
 #[test]
@@ -146,10 +166,17 @@ fn land_from_10m_touches_down_slowly_and_disarms() {
     let (vz, t_touch) = rig.quad.touchdown.expect("touched down");
     let t_disarm = disarmed_at.expect("disarmed");
     assert!(vz <= 0.6, "touchdown at {vz:.2} m/s");
-    assert!(t_disarm - t_touch <= 3.0, "disarmed {:.2} s after touchdown", t_disarm - t_touch);
+    assert!(
+        t_disarm - t_touch <= 3.0,
+        "disarmed {:.2} s after touchdown",
+        t_disarm - t_touch
+    );
     assert_eq!(rig.ap.status().landed_state, LandedState::OnGround);
     assert!(rig.texts().iter().any(|t| t.contains("Disarming")));
-    eprintln!("land: touchdown {vz:.2} m/s, disarm +{:.2} s", t_disarm - t_touch);
+    eprintln!(
+        "land: touchdown {vz:.2} m/s, disarm +{:.2} s",
+        t_disarm - t_touch
+    );
 }
 
 #[test]
@@ -217,7 +244,11 @@ fn guided_position_and_velocity_targets() {
         )
         .unwrap();
     rig.run_for(2.0);
-    assert!((rig.quad.velocity().x - 1.0).abs() < 0.2, "vx {}", rig.quad.velocity().x);
+    assert!(
+        (rig.quad.velocity().x - 1.0).abs() < 0.2,
+        "vx {}",
+        rig.quad.velocity().x
+    );
     // the velocity target expires after GUID_TIMEOUT (3 s): the vehicle stops
     rig.run_for(6.0);
     assert!(rig.quad.velocity().truncate().length() < 0.2);
@@ -245,4 +276,57 @@ fn rtl_returns_home_and_lands() {
     assert!(max_z > 14.0, "climbed to RTL_ALT first: {max_z:.1}");
 }
 
+#[test]
+fn silent_companion_triggers_the_configured_gcs_failsafe() {
+    use mavlink::dialects::ardupilotmega::{
+        MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
+    };
+    let mut rig = Rig::new(QuadConfig::default());
+    rig.ap.set_param("FS_GCS_ENABLE", 5.0).unwrap(); // LAND
+    rig.guided_takeoff(4.0);
+    let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_GCS,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        base_mode: MavModeFlag::empty(),
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    });
+    // heartbeats every second for 5 s: no failsafe
+    for _ in 0..5 {
+        rig.send(&hb);
+        rig.run_for(1.0);
+    }
+    assert_eq!(rig.ap.mode(), Mode::Guided);
+    // then silence: LAND once FS_GCS_TIMEOUT (5 s) has passed
+    let t0 = rig.t();
+    rig.run(10.0, |r| r.ap.mode() == Mode::Guided);
+    let waited = rig.t() - t0;
+    assert_eq!(rig.ap.mode(), Mode::Land);
+    assert!((4.0..6.0).contains(&waited), "{waited:.2} s");
+    assert!(rig.ap.status().failsafes.contains(&Failsafe::GcsLost));
+}
 
+#[test]
+fn heading_alignment_lets_a_vehicle_facing_north_fly_to_a_point() {
+    use autopilot_shim::modes::GuidedTarget;
+    use glam::DVec3;
+    let cfg = QuadConfig {
+        start_yaw: std::f64::consts::FRAC_PI_2,
+        ..QuadConfig::default()
+    };
+    let mut rig = Rig::new(cfg);
+    rig.ap.set_heading(std::f64::consts::FRAC_PI_2);
+    rig.guided_takeoff(4.0);
+    let goal = DVec3::new(5.0, 5.0, 4.0);
+    rig.ap
+        .set_guided_target(GuidedTarget::Position(goal), None)
+        .unwrap();
+    rig.run_for(15.0);
+    assert!(
+        (rig.quad.position() - goal).length() < 0.5,
+        "{}",
+        rig.quad.position()
+    );
+    assert!((rig.quad.euler().z - std::f64::consts::FRAC_PI_2).abs() < 0.1);
+}

@@ -50,7 +50,11 @@ pub struct Flight {
 impl Flight {
     /// Default plant on flat ground, realistic sensor noise, seed 7.
     pub fn new() -> Flight {
-        Flight::with(PlantConfig::default(), SensorsConfig::default(), Params::defaults())
+        Flight::with(
+            PlantConfig::default(),
+            SensorsConfig::default(),
+            Params::defaults(),
+        )
     }
 
     /// Custom plant, sensors and parameters.

@@ -204,8 +204,10 @@ impl AttitudeController {
             let k = 1.0 / cfg.input_tc.max(0.01);
             let dr = sqrt_controller(wrap_pi(roll - e.x), k, cfg.accel_max[0], dt);
             let dp = sqrt_controller(wrap_pi(pitch - e.y), k, cfg.accel_max[1], dt);
-            self.euler_rate_target.x = shape_rate(self.euler_rate_target.x, dr, cfg.accel_max[0], dt);
-            self.euler_rate_target.y = shape_rate(self.euler_rate_target.y, dp, cfg.accel_max[1], dt);
+            self.euler_rate_target.x =
+                shape_rate(self.euler_rate_target.x, dr, cfg.accel_max[0], dt);
+            self.euler_rate_target.y =
+                shape_rate(self.euler_rate_target.y, dp, cfg.accel_max[1], dt);
             self.euler_rate_target.z =
                 shape_rate(self.euler_rate_target.z, yaw_rate, cfg.accel_max[2], dt);
             let new = e + self.euler_rate_target * dt;
@@ -256,7 +258,8 @@ impl AttitudeController {
         let mut out = DVec3::ZERO;
         let lim = [limits.roll_pitch, limits.roll_pitch, limits.yaw];
         for i in 0..3 {
-            out[i] = cfg.torque_scale * self.pids[i].update(&cfg.rate[i], rate[i], gyro[i], dt, lim[i]);
+            out[i] =
+                cfg.torque_scale * self.pids[i].update(&cfg.rate[i], rate[i], gyro[i], dt, lim[i]);
         }
         out
     }
@@ -294,8 +297,17 @@ mod tests {
         let cfg = AttitudeConfig::from_params(&Params::defaults());
         let mut c = AttitudeController::default();
         c.reset_target(from_euler(DVec3::new(0.1, 0.0, 0.0)), false);
-        let out = c.run(&cfg, DQuat::IDENTITY, DVec3::ZERO, 0.0025, MixLimits::default());
-        assert!(out.x > 0.0 && out.y.abs() < 1e-9 && out.z.abs() < 1e-9, "{out}");
+        let out = c.run(
+            &cfg,
+            DQuat::IDENTITY,
+            DVec3::ZERO,
+            0.0025,
+            MixLimits::default(),
+        );
+        assert!(
+            out.x > 0.0 && out.y.abs() < 1e-9 && out.z.abs() < 1e-9,
+            "{out}"
+        );
         assert!((c.rate_target().x - 0.45).abs() < 1e-6);
     }
 }

@@ -157,10 +157,7 @@ pub fn mix(
         finite_or_zero(yaw),
         finite_or_zero(throttle),
     );
-    let mut rp = [0.0; 4];
-    for i in 0..4 {
-        rp[i] = roll * f.roll[i] + pitch * f.pitch[i];
-    }
+    let mut rp: [f64; 4] = std::array::from_fn(|i| roll * f.roll[i] + pitch * f.pitch[i]);
     let rp_span = span(&rp);
     let mut yaw = yaw;
     if rp_span > range {
@@ -174,8 +171,8 @@ pub fn mix(
     }
     let with_yaw = |k: f64| -> [f64; 4] {
         let mut out = rp;
-        for i in 0..4 {
-            out[i] += k * yaw * f.yaw[i];
+        for (o, fy) in out.iter_mut().zip(f.yaw) {
+            *o += k * yaw * fy;
         }
         out
     };
@@ -207,11 +204,7 @@ pub fn mix(
     } else {
         throttle
     };
-    let mut out = [0.0; 4];
-    for i in 0..4 {
-        out[i] = (c + rpy[i]).clamp(lo, hi);
-    }
-    (out, limits)
+    (rpy.map(|r| (c + r).clamp(lo, hi)), limits)
 }
 
 fn span(v: &[f64; 4]) -> f64 {
@@ -247,8 +240,11 @@ mod tests {
         let f = MixFactors::quad_x();
         let pos = positions(0.31);
         let k = 0.016;
-        for (axis, cmd) in [(0usize, [1.0, 0.0, 0.0]), (1, [0.0, 1.0, 0.0]), (2, [0.0, 0.0, 1.0])]
-        {
+        for (axis, cmd) in [
+            (0usize, [1.0, 0.0, 0.0]),
+            (1, [0.0, 1.0, 0.0]),
+            (2, [0.0, 0.0, 1.0]),
+        ] {
             let mut tau = [0.0f64; 3];
             let mut sum = 0.0;
             for i in 0..4 {

@@ -281,12 +281,37 @@ mod tests {
         let p = Params::defaults();
         let cfg = ZConfig::from_params(&p, 250.0, 150.0, 100.0);
         let mut z = ZController::default();
-        let out = z.update(&cfg, Some(5.0), 0.0, 5.0, 0.0, 0.0, 0.42, 0.0025, false, false);
+        let out = z.update(
+            &cfg,
+            Some(5.0),
+            0.0,
+            5.0,
+            0.0,
+            0.0,
+            0.42,
+            0.0025,
+            false,
+            false,
+        );
         assert!((out - 0.42).abs() < 1e-12);
         // 1 m low: climb target POSZ_P·1 → accel 5·1 m/s² → 0.5·500 cm/s² permille = +0.25
-        let out = ZController::default().update(&cfg, Some(6.0), 0.0, 5.0, 0.0, 0.0, 0.42, 0.0, false, false);
+        let out = ZController::default().update(
+            &cfg,
+            Some(6.0),
+            0.0,
+            5.0,
+            0.0,
+            0.0,
+            0.42,
+            0.0,
+            false,
+            false,
+        );
         let v = sqrt_controller(1.0, 1.0, 1.0, 0.0);
-        assert!((out - (0.42 + v * 5.0 * 100.0 * 0.5 * 0.001)).abs() < 1e-9, "{out}");
+        assert!(
+            (out - (0.42 + v * 5.0 * 100.0 * 0.5 * 0.001)).abs() < 1e-9,
+            "{out}"
+        );
     }
 
     #[test]
@@ -294,7 +319,14 @@ mod tests {
         let p = Params::defaults();
         let cfg = XyConfig::from_params(&p, 1000.0, 250.0);
         let mut c = XyController::default();
-        let a = c.update(&cfg, None, DVec2::new(100.0, 0.0), DVec2::ZERO, DVec2::ZERO, 0.0025);
+        let a = c.update(
+            &cfg,
+            None,
+            DVec2::new(100.0, 0.0),
+            DVec2::ZERO,
+            DVec2::ZERO,
+            0.0025,
+        );
         assert!((a.length() - GRAVITY_MPS2 * 30f64.to_radians().tan()).abs() < 1e-9);
     }
 }

@@ -28,6 +28,7 @@ pub struct AttitudeFilter {
     head: usize,
     last_fix: Option<(u64, DVec3, DVec3)>,
     err_world: DVec3,
+    initial_yaw: f64,
 }
 
 impl Default for AttitudeFilter {
@@ -41,6 +42,7 @@ impl Default for AttitudeFilter {
             head: 0,
             last_fix: None,
             err_world: DVec3::ZERO,
+            initial_yaw: 0.0,
         }
     }
 }
@@ -54,6 +56,15 @@ impl AttitudeFilter {
     /// Whether the first accelerometer sample has levelled the filter.
     pub fn initialised(&self) -> bool {
         self.initialised
+    }
+
+    /// Replace the heading (ENU yaw, rad), keeping roll and pitch.
+    pub fn set_yaw(&mut self, yaw: f64) {
+        use crate::control::attitude::{euler, from_euler};
+        self.initial_yaw = yaw;
+        let mut e = euler(self.q);
+        e.z = yaw;
+        self.q = from_euler(e);
     }
 
     /// Estimated gyro bias, rad/s.
@@ -87,10 +98,14 @@ impl AttitudeFilter {
     ) {
         if !self.initialised {
             if accel.length() > 0.5 * GRAVITY_MPS2 {
-                // roll/pitch from gravity, heading 0
+                // roll/pitch from gravity, heading as set (default 0)
                 let roll = accel.y.atan2(accel.z);
                 let pitch = (-accel.x).atan2((accel.y * accel.y + accel.z * accel.z).sqrt());
-                self.q = super::super::control::attitude::from_euler(DVec3::new(roll, pitch, 0.0));
+                self.q = super::super::control::attitude::from_euler(DVec3::new(
+                    roll,
+                    pitch,
+                    self.initial_yaw,
+                ));
                 self.initialised = true;
             }
             return;
@@ -162,7 +177,15 @@ mod tests {
         let up = DVec3::new(0.0, 0.0, GRAVITY_MPS2);
         f.update(DVec3::ZERO, up, None, false, 2500, 2.0, 0.0025);
         for _ in 0..400 {
-            f.update(DVec3::new(0.0, 0.0, 1.0), up, None, false, 2500, 2.0, 0.0025);
+            f.update(
+                DVec3::new(0.0, 0.0, 1.0),
+                up,
+                None,
+                false,
+                2500,
+                2.0,
+                0.0025,
+            );
         }
         assert!((euler(f.attitude()).z - 1.0).abs() < 1e-6);
     }
@@ -184,6 +207,10 @@ mod tests {
             let fix = (k % 40 == 0).then_some((t - 50_000, DVec3::ZERO));
             f.update(DVec3::ZERO, up, fix, true, t, 1.0, 0.0025);
         }
-        assert!(euler(f.attitude()).x.abs() < 0.5f64.to_radians(), "{}", euler(f.attitude()).x);
+        assert!(
+            euler(f.attitude()).x.abs() < 0.5f64.to_radians(),
+            "{}",
+            euler(f.attitude()).x
+        );
     }
 }

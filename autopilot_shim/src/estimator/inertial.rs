@@ -83,7 +83,9 @@ impl InertialNav {
                 self.vel.y = v.y;
                 self.have_xy = true;
             }
-            let (hp, hv) = self.history_at(f.measured_at_us).unwrap_or((self.pos, self.vel));
+            let (hp, hv) = self
+                .history_at(f.measured_at_us)
+                .unwrap_or((self.pos, self.vel));
             self.pos_err.x = p.x - hp.x;
             self.pos_err.y = p.y - hp.y;
             self.vel_err = v - hv;
@@ -100,7 +102,11 @@ impl InertialNav {
         let k2 = 3.0 / (tc * tc);
         let k3 = 1.0 / (tc * tc * tc);
         // corrections act on the held innovation; velocity innovation corrects velocity
-        let kv = DVec3::new(1.0 / tc_xy.max(0.05), 1.0 / tc_xy.max(0.05), 0.5 / tc_z.max(0.05));
+        let kv = DVec3::new(
+            1.0 / tc_xy.max(0.05),
+            1.0 / tc_xy.max(0.05),
+            0.5 / tc_z.max(0.05),
+        );
         self.bias -= self.pos_err * k3 * dt;
         self.bias = self.bias.clamp(DVec3::splat(-2.0), DVec3::splat(2.0));
         let a = accel - self.bias;
@@ -143,7 +149,11 @@ mod tests {
             let z = (k % 8 == 0).then_some(target.z);
             nav.update(bias, fix.as_ref(), z, t, 1.0, 1.0, dt);
         }
-        assert!((nav.position() - target).length() < 0.01, "{}", nav.position());
+        assert!(
+            (nav.position() - target).length() < 0.01,
+            "{}",
+            nav.position()
+        );
         assert!(nav.velocity().length() < 0.01);
         assert!((nav.bias - bias).length() < 0.02, "{}", nav.bias);
     }

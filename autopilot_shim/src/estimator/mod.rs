@@ -6,7 +6,8 @@
 //!   accelerating horizontally, yaw) back with time constant `EST_ATT_TC`; without a fix it
 //!   is compared with gravity alone, 20× more slowly (nothing then separates acceleration
 //!   from tilt). There is no magnetometer: the initial heading
-//!   is taken as 0 (body x along world east, ENU yaw 0).
+//!   is taken as 0 (body x along world east, ENU yaw 0) unless set with
+//!   [`Estimator::set_heading`] (`Autopilot::set_heading`), the stand-in for a compass.
 //! * [`inertial`]: per-axis third-order complementary filter (ArduPilot's pre-EKF
 //!   AP_InertialNav): accelerometer rotated to ENU drives position and velocity; the position
 //!   fix corrects x/y (its latency undone with a history of past estimates), the barometer
@@ -112,15 +113,8 @@ impl Estimator {
                 .last_fix_us
                 .is_some_and(|t| (now.saturating_sub(t) as f64) * 1e-6 < FIX_TIMEOUT_S);
         let fix_vel = fix.map(|f| (f.measured_at_us, DVec3::from_array(f.velocity_mps)));
-        self.att.update(
-            gyro,
-            accel,
-            fix_vel,
-            fix_fresh,
-            now,
-            p.v(P::EST_ATT_TC),
-            dt,
-        );
+        self.att
+            .update(gyro, accel, fix_vel, fix_fresh, now, p.v(P::EST_ATT_TC), dt);
         let q = self.att.attitude();
         let f_world = q * accel;
         let a_inertial = f_world - DVec3::new(0.0, 0.0, GRAVITY_MPS2);
@@ -137,8 +131,12 @@ impl Estimator {
             if let Some(b) = self.last_baro_m {
                 let d = f.position_m[2] - b;
                 self.offset_samples = (self.offset_samples + 1).min(200);
-                let k = 1.0 / f64::from(self.offset_samples.min(50).max(1));
-                let k = if self.offset_samples >= 50 { 1.0 / 200.0 } else { k };
+                let k = 1.0 / f64::from(self.offset_samples.clamp(1, 50));
+                let k = if self.offset_samples >= 50 {
+                    1.0 / 200.0
+                } else {
+                    k
+                };
                 let o = self.z_offset.get_or_insert(d);
                 *o += k * (d - *o);
             }
@@ -174,6 +172,14 @@ impl Estimator {
                 && r <= RANGEFINDER_RANGE_M.1
                 && tilt_cos > std::f64::consts::FRAC_1_SQRT_2;
             self.rangefinder = ok.then_some((now, r * tilt_cos));
+        }
+    }
+
+    /// Align the heading to an external reference (ENU yaw, rad): the stand-in for a
+    /// compass, which this sensor set lacks.
+    pub fn set_heading(&mut self, yaw: f64) {
+        if yaw.is_finite() {
+            self.att.set_yaw(yaw);
         }
     }
 

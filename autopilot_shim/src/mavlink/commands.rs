@@ -5,11 +5,13 @@
 //! mode needs a position estimate that is not there yet; DENIED for malformed parameters
 //! (NaN, infinite, out of range); UNSUPPORTED for commands not implemented.
 
-use glam::DVec3;
+#[allow(deprecated)] // SET_MODE: deprecated in MAVLink, still sent by pymavlink
+use ::mavlink::dialects::ardupilotmega::SET_MODE_DATA;
 use ::mavlink::dialects::ardupilotmega::{
-    MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask,
-    COMMAND_ACK_DATA, COMMAND_LONG_DATA, SET_MODE_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask, COMMAND_ACK_DATA,
+    COMMAND_LONG_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
+use glam::DVec3;
 
 use super::frames::{body_ned_to_enu, ned_to_enu, yaw_ned_to_enu, yaw_rate_ned_to_enu};
 use super::Severity;
@@ -21,11 +23,7 @@ use crate::{Autopilot, ModeChangeError};
 pub const FORCE_MAGIC: f32 = 21196.0;
 
 fn ack(command: MavCmd, result: MavResult) -> MavMessage {
-    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
-        command,
-        result,
-        ..Default::default()
-    })
+    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA { command, result })
 }
 
 /// Handle COMMAND_LONG; always returns one COMMAND_ACK.
@@ -95,7 +93,10 @@ fn set_custom_mode(ap: &mut Autopilot, value: f32) -> MavResult {
     match Mode::from_custom_mode(value as u32) {
         Some(m) => mode_result(ap.set_mode(m)),
         None => {
-            ap.say(Severity::Warning, &format!("Set mode: unknown mode {value}"));
+            ap.say(
+                Severity::Warning,
+                &format!("Set mode: unknown mode {value}"),
+            );
             MavResult::MAV_RESULT_DENIED
         }
     }
@@ -105,7 +106,10 @@ fn set_custom_mode(ap: &mut Autopilot, value: f32) -> MavResult {
 /// ArduCopter answers it with a COMMAND_ACK for DO_SET_MODE.
 #[allow(deprecated)]
 pub fn set_mode_message(ap: &mut Autopilot, m: &SET_MODE_DATA) -> MavMessage {
-    let r = if m.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) {
+    let r = if m
+        .base_mode
+        .contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+    {
         set_custom_mode(ap, m.custom_mode as f32)
     } else {
         MavResult::MAV_RESULT_UNSUPPORTED

@@ -59,8 +59,15 @@ pub fn statustext(severity: Severity, text: &str) -> MavMessage {
     MavMessage::STATUSTEXT(STATUSTEXT_DATA {
         severity,
         text: cut.into(),
-        ..Default::default()
     })
+}
+
+/// The text of a STATUSTEXT message, `None` for any other message.
+pub fn statustext_of(msg: &MavMessage) -> Option<String> {
+    match msg {
+        MavMessage::STATUSTEXT(s) => s.text.to_str().ok().map(str::to_string),
+        _ => None,
+    }
 }
 
 /// Whether a message addressed to (`system`, `component`) is for us: system 0 (broadcast)
@@ -72,7 +79,11 @@ pub fn addressed_to_us(ap: &Autopilot, system: u8, component: u8) -> bool {
 
 /// Handle one message; returns direct replies. Messages for other systems are ignored.
 #[allow(deprecated)] // SET_MODE
-pub fn handle(ap: &mut Autopilot, _header: &::mavlink::MavHeader, msg: &MavMessage) -> Vec<MavMessage> {
+pub fn handle(
+    ap: &mut Autopilot,
+    _header: &::mavlink::MavHeader,
+    msg: &MavMessage,
+) -> Vec<MavMessage> {
     let me = ap.params().v(P::SYSID_THISMAV) as u8;
     if let Some(sys) = msg.target_system_id() {
         let comp = msg.target_component_id().unwrap_or(0);

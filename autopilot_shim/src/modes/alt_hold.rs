@@ -34,7 +34,9 @@ impl AltHoldState {
         // the target moves with the stick; the controller closes on it
         self.alt += climb * c.dt;
         let lim = 1.0; // keep the target within 1 m of the vehicle (no runaway while saturated)
-        self.alt = self.alt.clamp(c.est.position.z - lim, c.est.position.z + lim);
+        self.alt = self
+            .alt
+            .clamp(c.est.position.z - lim, c.est.position.z + lim);
         let throttle = ctl.z(c, Some(self.alt), climb, up, dn, acc);
         let (roll, pitch) = c.pilot.lean_angles(c.p);
         Demand {

@@ -41,7 +41,12 @@ pub fn land_descent_rate(p: &crate::params::Params, hag: f64, dt: f64) -> f64 {
     } / 100.0;
     let low = p.v(P::LAND_SPEED) / 100.0;
     let alt_low = (p.v(P::LAND_ALT_LOW) / 100.0).max(1.0);
-    let rate = sqrt_controller(alt_low - hag, p.v(P::PSC_POSZ_P), p.v(P::WPNAV_ACCEL_Z) / 100.0, dt);
+    let rate = sqrt_controller(
+        alt_low - hag,
+        p.v(P::PSC_POSZ_P),
+        p.v(P::WPNAV_ACCEL_Z) / 100.0,
+        dt,
+    );
     rate.clamp(-high.max(low), -low)
 }
 

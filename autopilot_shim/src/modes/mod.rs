@@ -19,7 +19,9 @@ use glam::{DVec2, DVec3};
 
 use crate::control::attitude::euler;
 use crate::control::mixer::MixLimits;
-use crate::control::position::{accel_to_lean_angles, XyConfig, XyController, ZConfig, ZController};
+use crate::control::position::{
+    accel_to_lean_angles, XyConfig, XyController, ZConfig, ZController,
+};
 use crate::estimator::Estimate;
 use crate::params::{Params, P};
 
@@ -356,7 +358,10 @@ impl ModeState {
     pub fn target_altitude(&self) -> Option<f64> {
         match self {
             ModeState::AltHold(s) => Some(s.altitude()),
-            other => other.target_position().map(|p| p.z).filter(|z| z.is_finite()),
+            other => other
+                .target_position()
+                .map(|p| p.z)
+                .filter(|z| z.is_finite()),
         }
     }
 

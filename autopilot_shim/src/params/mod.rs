@@ -44,6 +44,14 @@ pub enum ParamError {
         /// Unit of the bounds.
         unit: &'static str,
     },
+    /// The value is valid alone but contradicts another parameter.
+    #[error("{name}: {message}")]
+    Inconsistent {
+        /// Parameter name.
+        name: String,
+        /// The contradiction.
+        message: String,
+    },
     /// A `.parm` file could not be read.
     #[error("{file}: {message}")]
     Io {
@@ -171,11 +179,13 @@ impl Params {
         let entries = parm_file::parse(text, origin)?;
         let mut staged = self.clone();
         for e in &entries {
-            staged.set(&e.name, e.value).map_err(|err| ParamError::Line {
-                file: origin.to_path_buf(),
-                line: e.line,
-                message: err.to_string(),
-            })?;
+            staged
+                .set(&e.name, e.value)
+                .map_err(|err| ParamError::Line {
+                    file: origin.to_path_buf(),
+                    line: e.line,
+                    message: err.to_string(),
+                })?;
         }
         *self = staged;
         Ok(entries.len())
@@ -185,6 +195,18 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn no_parm_text_panics_and_errors_name_a_line(text in "[A-Z_ ,.#0-9a-z\n-]{0,200}") {
+            let mut p = Params::defaults();
+            match p.load_parm_str(&text, std::path::Path::new("t.parm")) {
+                Ok(_) => {}
+                Err(e) => prop_assert!(e.to_string().starts_with("t.parm:"), "{}", e),
+            }
+        }
+    }
 
     #[test]
     fn defaults_lie_inside_their_ranges_and_names_fit_mavlink() {
@@ -230,8 +252,15 @@ mod tests {
         .unwrap();
         let mut p = Params::defaults();
         let err = p.load_parm_file(&path).unwrap_err().to_string();
-        assert!(err.ends_with("x.parm:5: unknown parameter ATC_FOO"), "{err}");
-        assert_eq!(p.get("ATC_RAT_RLL_P"), Some(0.135), "nothing applied on error");
+        assert!(
+            err.ends_with("x.parm:5: unknown parameter ATC_FOO"),
+            "{err}"
+        );
+        assert_eq!(
+            p.get("ATC_RAT_RLL_P"),
+            Some(0.135),
+            "nothing applied on error"
+        );
         std::fs::write(&path, "ATC_RAT_RLL_P 0.2\nLAND_SPEED,40\n").unwrap();
         assert_eq!(p.load_parm_file(&path), Ok(2));
         assert_eq!(p.get("ATC_RAT_RLL_P"), Some(0.2));

@@ -5,9 +5,9 @@
 
 pub mod quad;
 
+use ::mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, COMMAND_LONG_DATA};
 use autopilot_shim::params::Params;
 use autopilot_shim::{Autopilot, PilotInput};
-use ::mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, COMMAND_LONG_DATA};
 
 pub use quad::{Quad, QuadConfig};
 

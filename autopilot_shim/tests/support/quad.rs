@@ -32,6 +32,8 @@ pub struct QuadConfig {
     pub fix_delay: f64,
     /// Position fix available.
     pub fix_enabled: bool,
+    /// Initial heading (ENU yaw), rad.
+    pub start_yaw: f64,
 }
 
 impl Default for QuadConfig {
@@ -49,6 +51,7 @@ impl Default for QuadConfig {
             v_full: 12.4,
             fix_delay: 0.1,
             fix_enabled: true,
+            start_yaw: 0.0,
         }
     }
 }
@@ -88,7 +91,7 @@ impl Quad {
             cfg,
             pos: DVec3::ZERO,
             vel: DVec3::ZERO,
-            q: DQuat::IDENTITY,
+            q: DQuat::from_rotation_z(cfg.start_yaw),
             w: DVec3::ZERO,
             act: [0.0; 4],
             thrust: [0.0; 4],
@@ -147,7 +150,8 @@ impl Quad {
             self.rng ^= self.rng >> 12;
             self.rng ^= self.rng << 25;
             self.rng ^= self.rng >> 27;
-            ((self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+            ((self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5)
+                / (1u64 << 53) as f64
         };
         let (a, b) = (u(), u());
         (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
@@ -197,7 +201,7 @@ impl Quad {
                 f = DVec3::ZERO;
                 self.vel = DVec3::ZERO;
                 self.w = DVec3::ZERO;
-                let (_, _, yaw) = self.q.to_euler(glam::EulerRot::ZYX);
+                let (yaw, _, _) = self.q.to_euler(glam::EulerRot::ZYX);
                 self.q = DQuat::from_rotation_z(yaw);
             }
         }
@@ -239,13 +243,15 @@ impl Quad {
             self.specific_force.y + self.noise(0.05),
             self.specific_force.z + self.noise(0.05),
         ];
-        let baro = if loop_idx % 8 == 0 {
+        let baro = if loop_idx.is_multiple_of(8) {
             Some(self.pos.z + self.noise(0.1))
         } else {
             None
         };
-        let fix = if self.cfg.fix_enabled && loop_idx % 40 == 0 {
-            let t_meas = self.time_us.saturating_sub((self.cfg.fix_delay * 1e6) as u64);
+        let fix = if self.cfg.fix_enabled && loop_idx.is_multiple_of(40) {
+            let t_meas = self
+                .time_us
+                .saturating_sub((self.cfg.fix_delay * 1e6) as u64);
             let (t, p, v) = self
                 .hist
                 .iter()
@@ -271,7 +277,7 @@ impl Quad {
         };
         let tilt = (self.q * DVec3::Z).z;
         let range = if tilt > 0.5 { self.pos.z / tilt } else { 100.0 };
-        let rangefinder = (loop_idx % 20 == 0 && (0.15..=6.0).contains(&range))
+        let rangefinder = (loop_idx.is_multiple_of(20) && (0.15..=6.0).contains(&range))
             .then(|| range + self.noise(0.01));
         SensorInput {
             time_us: self.time_us,
