@@ -296,7 +296,9 @@ impl ErrorApplier {
         }
         let mut zq = z;
         if m.axial_noise.enabled {
-            let sigma = axial_sigma_m(&m.axial_noise, z, acos_approx(cos));
+            // The angle term only exists above 60° (cos θ < 0.5): skip the arccos below.
+            let theta = if cos < 0.5 { acos_approx(cos) } else { 0.0 };
+            let sigma = axial_sigma_m(&m.axial_noise, z, theta);
             let sigma_add = if m.quantisation.enabled {
                 let step = z * z / (m.quantisation.subpixel * k.fx * ctx.baseline_m);
                 (sigma * sigma - step * step / 12.0)
