@@ -27,6 +27,8 @@ enum Command {
     Serve(cli::serve::ServeArgs),
     /// Measure how fast each part runs on this machine.
     Bench(cli::bench::BenchArgs),
+    /// Run every scenario of a folder (× seeds) in parallel and summarise.
+    Suite(cli::suite::SuiteArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => cli::eval::run(args),
         Command::Serve(args) => cli::serve::run(args),
         Command::Bench(args) => cli::bench::run(args),
+        Command::Suite(args) => cli::suite::run(args),
     };
     match result {
         Ok(v) => v.exit_code(),

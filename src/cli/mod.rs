@@ -6,6 +6,7 @@ pub mod detect;
 pub mod eval;
 pub mod render;
 pub mod run;
+pub mod suite;
 pub mod serve;
 
 use std::fmt;

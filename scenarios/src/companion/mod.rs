@@ -182,6 +182,12 @@ pub struct Companion {
     streams_requested: bool,
     /// A refused command is retried no earlier than this, seconds.
     retry_at_s: f64,
+    /// The landing point accepted from the search altitude.
+    candidate: Option<Assessment>,
+    /// The search point the current candidate came from.
+    search_index: usize,
+    /// Good frames in a row while confirming.
+    good_frames: u32,
 }
 
 /// Pause before retrying a command refused while the vehicle gets ready, seconds.
@@ -258,6 +264,9 @@ impl Companion {
             frames_seen: 0,
             streams_requested: false,
             retry_at_s: f64::NEG_INFINITY,
+            candidate: None,
+            search_index: 0,
+            good_frames: 0,
         })
     }
 
@@ -290,6 +299,7 @@ impl Companion {
         self.state = state;
         self.streak.clear();
         self.bad_frames = 0;
+        self.good_frames = 0;
         self.decisions.push(Decision {
             time_s: now,
             frame_index: frame,
@@ -389,6 +399,15 @@ impl Companion {
             return;
         }
         if now < self.retry_at_s {
+            return;
+        }
+        let flying = !matches!(
+            self.state,
+            State::Connect | State::SetGuided | State::Arm | State::Done | State::Failed
+        );
+        if flying && self.state != State::Takeoff && !t.armed && t.on_ground {
+            // The autopilot landed on its own (a failsafe, or a ground station's command).
+            self.decide(now, None, State::Done, "the vehicle landed and disarmed");
             return;
         }
         match self.state {
@@ -566,8 +585,10 @@ impl Companion {
         let index = frame.frame_index;
         let mask = result.mask.clone();
         match self.state {
-            State::Assess { .. } => {
+            State::Assess { index: point_index, .. } => {
                 if let Some(a) = self.extend_streak(assessment) {
+                    self.candidate = Some(a);
+                    self.search_index = point_index;
                     let target = DVec2::new(a.point.x, a.point.y);
                     self.keep(frame, &mask, "accept");
                     self.decide(
@@ -585,31 +606,40 @@ impl Companion {
                 }
             }
             State::Confirm { target } => {
-                // Confirmed when the clear disc is under the vehicle now.
-                let here = assessment.filter(|a| {
-                    DVec2::new(a.point.x, a.point.y).distance(target) <= self.cfg.consistency_m
-                });
-                if let Some(a) = self.extend_streak(here) {
-                    self.last_good = Some(a);
+                // Confirmed when the footprint disc around the landing point, now seen from
+                // straight above, stays clear of obstacles for N frames.
+                let good = trustworthy && self.disc_clear(&mask, frame, target, &pose, footprint_m);
+                if good {
+                    self.good_frames += 1;
+                } else {
+                    self.bad_frames += 1;
+                }
+                if self.good_frames >= self.cfg.consistent_frames {
+                    let surface_z = self.candidate.map_or(0.0, |c| c.point.z);
+                    let height_m = self.telemetry.position_m.z - surface_z;
+                    self.last_good = Some(Assessment {
+                        point: DVec3::new(target.x, target.y, surface_z),
+                        height_m,
+                    });
                     self.keep(frame, &mask, "descend");
-                    let target = DVec2::new(a.point.x, a.point.y);
                     self.decide(
                         now,
                         Some(index),
                         State::Descend { target },
-                        format!("confirmed from above; descending at {} m/s", self.cfg.descent_speed_mps),
+                        format!(
+                            "footprint clear from above over {} frames; descending at {} m/s",
+                            self.cfg.consistent_frames, self.cfg.descent_speed_mps
+                        ),
                     );
-                } else if here.is_none() {
-                    self.bad_frames += 1;
-                    if self.bad_frames >= 3 * self.cfg.abort_frames {
-                        self.keep(frame, &mask, "reject");
-                        self.decide(
-                            now,
-                            Some(index),
-                            State::Transit { index: 0 },
-                            "landing point not confirmed from above; resuming the search",
-                        );
-                    }
+                } else if self.bad_frames >= 3 * self.cfg.abort_frames {
+                    self.keep(frame, &mask, "reject");
+                    let next = (self.search_index + 1) % self.search_points.len().max(1);
+                    self.decide(
+                        now,
+                        Some(index),
+                        State::Transit { index: next },
+                        "landing point not clear from above; next search point",
+                    );
                 }
             }
             State::Descend { target } => {
@@ -695,7 +725,7 @@ impl Companion {
         pose: &CameraPose,
         footprint_m: f64,
     ) -> bool {
-        let surface_z = self.last_good.map_or(0.0, |g| g.point.z);
+        let surface_z = self.last_good.or(self.candidate).map_or(0.0, |g| g.point.z);
         let world = DVec3::new(target.x, target.y, surface_z);
         let cam = pose.orientation.inverse() * (world - pose.position_m);
         if cam.z <= 0.05 {

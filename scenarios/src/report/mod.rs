@@ -4,6 +4,7 @@
 pub mod atomic;
 pub mod plot;
 pub mod result;
+pub mod topdown;
 
 use crate::runner::trajectory::{TrajectorySample, CSV_HEADER};
 use std::io::Write;

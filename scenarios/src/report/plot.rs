@@ -28,10 +28,10 @@ pub enum PlotError {
 }
 
 /// Font family name under which the embedded DejaVu Sans is registered.
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 /// Registers the embedded font once per process: plots never depend on system fonts.
-fn ensure_font() {
+pub(crate) fn ensure_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // DejaVu Sans is a valid TrueType font; registration only fails on corrupt bytes.
