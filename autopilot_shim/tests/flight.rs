@@ -330,3 +330,32 @@ fn heading_alignment_lets_a_vehicle_facing_north_fly_to_a_point() {
     );
     assert!((rig.quad.euler().z - std::f64::consts::FRAC_PI_2).abs() < 0.1);
 }
+
+#[test]
+fn loiter_flies_with_the_sticks_and_holds_where_it_stops() {
+    let mut rig = hovering(QuadConfig::default(), 5.0, 5.0);
+    rig.ap.set_mode(Mode::Loiter).unwrap();
+    rig.run_for(2.0);
+    let start = rig.quad.position();
+    // stick forward (heading east): fly east
+    rig.ap.set_pilot_input(PilotInput {
+        pitch: -0.2, // 0.2 · LOIT_SPEED (12.5 m/s) = 2.5 m/s
+        ..PilotInput::default()
+    });
+    rig.run_for(3.0);
+    let v = rig.quad.velocity();
+    assert!((v.x - 2.5).abs() < 0.4 && v.y.abs() < 0.3, "{v}");
+    rig.ap.set_pilot_input(PilotInput::default());
+    rig.run_for(5.0);
+    let stop = rig.quad.position();
+    rig.run_for(5.0);
+    let end = rig.quad.position();
+    assert!(
+        stop.x - start.x > 5.0,
+        "moved east {:.1} m",
+        stop.x - start.x
+    );
+    // released: braking point held (within the fix noise and estimator error)
+    assert!((end - stop).truncate().length() < 0.3, "{}", (end - stop));
+    assert!((end.z - start.z).abs() < 0.3);
+}
