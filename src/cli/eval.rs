@@ -45,7 +45,10 @@ fn fmt_opt(v: Option<f64>, digits: usize) -> String {
 
 fn load(dir: &Path) -> anyhow::Result<Vec<LabelledFrame>> {
     let paths = dataset::list_frames(dir).map_err(|e| bad_input(e.to_string()))?;
-    paths.iter().map(|p| dataset::read_frame(p).map_err(|e| bad_input(e.to_string()))).collect()
+    paths
+        .iter()
+        .map(|p| dataset::read_frame(p).map_err(|e| bad_input(e.to_string())))
+        .collect()
 }
 
 /// Runs `landsim eval`.
@@ -54,17 +57,24 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
         EvalMethod::ALL.to_vec()
     } else {
         vec![EvalMethod::parse(&args.method).ok_or_else(|| {
-            bad_input(format!("unknown method '{}' (a1, a2, a3, a2-thesis, a3-thesis, vdisp, ransac, all)", args.method))
+            bad_input(format!(
+                "unknown method '{}' (a1, a2, a3, a2-thesis, a3-thesis, vdisp, ransac, all)",
+                args.method
+            ))
         })?]
     };
     let frames = load(&args.dir)?;
     let cal = realeval::calibrate_a1(&frames, 5000);
-    let mut ev = Evaluator::new(args.threshold, cal.as_ref().map(|c| c.1)).map_err(|e| bad_input(e.to_string()))?;
+    let mut ev = Evaluator::new(args.threshold, cal.as_ref().map(|c| c.1))
+        .map_err(|e| bad_input(e.to_string()))?;
     if let Some(out) = &args.out {
         std::fs::create_dir_all(out)?;
     }
     let mut rows = Vec::new();
-    println!("{:<20} {:<10} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6} {:>8} {:>8}", "frame", "method", "IoU", "recall", "obs.pr", "valid", "rms mm", "roll", "verdict", "ms");
+    println!(
+        "{:<20} {:<10} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6} {:>8} {:>8}",
+        "frame", "method", "IoU", "recall", "obs.pr", "valid", "rms mm", "roll", "verdict", "ms"
+    );
     for m in &methods {
         if *m == EvalMethod::A1 && cal.is_none() {
             println!("a1: skipped (no labelled frame to calibrate on)");
@@ -93,13 +103,25 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
             );
             if let Some(out) = &args.out {
                 let png = out.join(format!("{}_{}.png", f.name, m.name()));
-                realeval::write_rgb_png(&png, f.width, f.height, &realeval::render_overlay(f, &res.mask))?;
+                realeval::write_rgb_png(
+                    &png,
+                    f.width,
+                    f.height,
+                    &realeval::render_overlay(f, &res.mask),
+                )?;
             }
             rows.push(met);
         }
     }
-    let summaries: Vec<MethodSummary> = methods.iter().map(|&m| realeval::summarise(m, &rows)).filter(|s| rows.iter().any(|r| r.method == s.method)).collect();
-    println!("\n{:<10} {:>9} {:>8} {:<20} {:>8} {:>8} {:>9}", "method", "mean IoU", "min IoU", "worst frame", "recall", "obs.pr", "negatives");
+    let summaries: Vec<MethodSummary> = methods
+        .iter()
+        .map(|&m| realeval::summarise(m, &rows))
+        .filter(|s| rows.iter().any(|r| r.method == s.method))
+        .collect();
+    println!(
+        "\n{:<10} {:>9} {:>8} {:<20} {:>8} {:>8} {:>9}",
+        "method", "mean IoU", "min IoU", "worst frame", "recall", "obs.pr", "negatives"
+    );
     for s in &summaries {
         println!(
             "{:<10} {:>9.3} {:>8.3} {:<20} {:>8.3} {:>8.3} {:>6}/{}",

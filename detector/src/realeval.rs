@@ -1,0 +1,425 @@
+//! Evaluation of detectors on labelled frames ([`crate::dataset`]): per-frame metrics,
+//! overlay images, the A1 calibration on the emptiest frame, and the targets check.
+//!
+//! Scoring follows [`crate::eval`]: floor is the positive class; pixels without a reading
+//! or unlabelled are not scored; a reading the detector calls unknown (e.g. beyond the
+//! range cap) counts as "not floor".
+
+use crate::config::{DetectorConfig, Method};
+use crate::curve::GroundCurve;
+use crate::dataset::{DatasetError, LabelledFrame};
+use crate::eval::Confusion;
+use crate::forward::{ForwardConfig, ForwardDetector};
+use crate::frame::{DepthFrame, FrameError};
+use crate::mask::{GROUND, OBSTACLE};
+use crate::result::DetectionResult;
+use crate::verdict::Verdict;
+use crate::{ConfigError, Detector};
+use std::path::Path;
+use thiserror::Error;
+
+/// A method as the evaluation runs it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EvalMethod {
+    /// A1 with the reference curve calibrated on the emptiest labelled frame.
+    A1,
+    /// A2 with the forward-view ground model ([`crate::forward`]).
+    A2,
+    /// A3 with the forward-view ground model ([`crate::forward`]).
+    A3,
+    /// A2 exactly as the thesis describes it (double exponential, exclusion rules).
+    A2Thesis,
+    /// A3 exactly as the thesis describes it.
+    A3Thesis,
+    /// V-disparity baseline.
+    Vdisp,
+    /// RANSAC plane baseline.
+    Ransac,
+}
+
+impl EvalMethod {
+    /// The side-by-side table's methods, in order.
+    pub const ALL: [EvalMethod; 7] = [
+        EvalMethod::A1,
+        EvalMethod::A2,
+        EvalMethod::A3,
+        EvalMethod::A2Thesis,
+        EvalMethod::A3Thesis,
+        EvalMethod::Vdisp,
+        EvalMethod::Ransac,
+    ];
+
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            EvalMethod::A1 => "a1",
+            EvalMethod::A2 => "a2",
+            EvalMethod::A3 => "a3",
+            EvalMethod::A2Thesis => "a2-thesis",
+            EvalMethod::A3Thesis => "a3-thesis",
+            EvalMethod::Vdisp => "vdisp",
+            EvalMethod::Ransac => "ransac",
+        }
+    }
+
+    /// Parses a CLI name.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == s)
+    }
+}
+
+/// Why an evaluation could not run.
+#[derive(Debug, Error)]
+pub enum EvalError {
+    /// A frame could not be read.
+    #[error(transparent)]
+    Dataset(#[from] DatasetError),
+    /// A frame's depth and intrinsics do not make a frame.
+    #[error("{name}: {source}")]
+    Frame {
+        /// Frame name.
+        name: String,
+        /// Cause.
+        source: FrameError,
+    },
+    /// The detector configuration is invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// An overlay could not be written.
+    #[error("{path}: {message}")]
+    Write {
+        /// The file.
+        path: String,
+        /// Cause.
+        message: String,
+    },
+}
+
+/// The metrics of one method on one frame.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FrameMetrics {
+    /// Frame folder name.
+    pub frame: String,
+    /// Method.
+    pub method: EvalMethod,
+    /// TP / (TP + FP + FN) over labelled pixels with a reading; `None` without a mask.
+    pub floor_iou: Option<f64>,
+    /// TP / (TP + FN).
+    pub floor_recall: Option<f64>,
+    /// Pixels called obstacle that are labelled not floor / pixels called obstacle.
+    pub obstacle_precision: Option<f64>,
+    /// Valid readings / all pixels.
+    pub valid_fraction: f64,
+    /// The fit RMS the method reports, mm.
+    pub fit_rms_mm: Option<f64>,
+    /// Roll found, degrees.
+    pub roll_deg: f64,
+    /// Verdict.
+    pub verdict: Verdict,
+    /// For a frame without a mask: whether the verdict is allowed by its `expect` note.
+    pub expect_met: Option<bool>,
+    /// Detection time, ms (wall clock of this machine; for orientation only).
+    pub time_ms: f64,
+}
+
+/// Floor IoU, floor recall and obstacle precision of `predicted` against label classes.
+pub fn score(predicted: &[u8], labels: &[u8]) -> (f64, f64, f64) {
+    let c = Confusion::from_masks(predicted, labels);
+    let (mut called_obst, mut called_obst_right) = (0u64, 0u64);
+    for (&p, &l) in predicted.iter().zip(labels) {
+        if p == OBSTACLE && (l == GROUND || l == OBSTACLE) {
+            called_obst += 1;
+            called_obst_right += u64::from(l == OBSTACLE);
+        }
+    }
+    let iou = c.tp as f64 / ((c.tp + c.fp + c.fn_) as f64).max(1.0);
+    let recall = c.tp as f64 / ((c.tp + c.fn_) as f64).max(1.0);
+    let prec = if called_obst > 0 {
+        called_obst_right as f64 / called_obst as f64
+    } else {
+        1.0
+    };
+    (iou, recall, prec)
+}
+
+/// A1's reference curve calibrated on the frame with the largest labelled floor fraction,
+/// using only its floor pixels (the stand-in for a ground-only frame). `None` when no frame
+/// has a mask or the fit fails.
+pub fn calibrate_a1(frames: &[LabelledFrame], max_mm: u16) -> Option<(String, GroundCurve)> {
+    let best = frames
+        .iter()
+        .filter(|f| f.floor.is_some())
+        .max_by(|a, b| a.floor_pixels().cmp(&b.floor_pixels()))?;
+    let mask = best.floor.as_ref()?;
+    let floor_only: Vec<u16> = best
+        .depth
+        .iter()
+        .zip(mask)
+        .map(|(&d, &m)| {
+            if m == crate::dataset::MASK_FLOOR {
+                d
+            } else {
+                0
+            }
+        })
+        .collect();
+    let view = DepthFrame::new(&floor_only, best.width, best.height, best.meta.intrinsics).ok()?;
+    let fit = crate::a1::calibrate(&view, max_mm).ok()?;
+    Some((best.name.clone(), fit.curve))
+}
+
+/// Runs the methods on frames; owns every detector.
+#[derive(Debug)]
+pub struct Evaluator {
+    config: DetectorConfig,
+    forward: ForwardDetector,
+    a1: Option<GroundCurve>,
+}
+
+impl Evaluator {
+    /// An evaluator with base threshold `threshold_mm` and A1's reference `a1`.
+    pub fn new(threshold_mm: f64, a1: Option<GroundCurve>) -> Result<Self, EvalError> {
+        let mut config = DetectorConfig::default();
+        if !(threshold_mm.is_finite() && threshold_mm > 0.0) {
+            return Err(ConfigError::Invalid(format!("threshold {threshold_mm} mm")).into());
+        }
+        config.threshold.base_mm = threshold_mm;
+        Ok(Self {
+            config,
+            forward: ForwardDetector::new(ForwardConfig::default()),
+            a1,
+        })
+    }
+
+    /// Runs `method` on `frame`: the result and its metrics.
+    pub fn run(
+        &mut self,
+        frame: &LabelledFrame,
+        method: EvalMethod,
+    ) -> Result<(DetectionResult, FrameMetrics), EvalError> {
+        let view = DepthFrame::new(
+            &frame.depth,
+            frame.width,
+            frame.height,
+            frame.meta.intrinsics,
+        )
+        .map_err(|source| EvalError::Frame {
+            name: frame.name.clone(),
+            source,
+        })?;
+        let start = std::time::Instant::now();
+        let result = match method {
+            EvalMethod::A2 => self.forward.detect(&view, &self.config, false),
+            EvalMethod::A3 => self.forward.detect(&view, &self.config, true),
+            other => {
+                let m = match other {
+                    EvalMethod::A1 => Method::A1,
+                    EvalMethod::A2Thesis => Method::A2,
+                    EvalMethod::A3Thesis => Method::A3,
+                    EvalMethod::Vdisp => Method::VDisparity,
+                    _ => Method::Ransac,
+                };
+                let mut cfg = self.config.clone();
+                cfg.method = m;
+                cfg.calibration = self.a1;
+                let mut det = Detector::new(cfg)?;
+                det.detect(&view).clone()
+            }
+        };
+        let time_ms = start.elapsed().as_secs_f64() * 1e3;
+        let (floor_iou, floor_recall, obstacle_precision) = match frame.label_classes() {
+            Some(l) => {
+                let (a, b, c) = score(&result.mask, &l);
+                (Some(a), Some(b), Some(c))
+            }
+            None => (None, None, None),
+        };
+        let expect_met = if frame.floor.is_none() {
+            frame
+                .meta
+                .expect
+                .as_ref()
+                .map(|e| !e.forbidden().contains(&result.verdict))
+        } else {
+            None
+        };
+        let m = FrameMetrics {
+            frame: frame.name.clone(),
+            method,
+            floor_iou,
+            floor_recall,
+            obstacle_precision,
+            valid_fraction: result.valid_fraction,
+            fit_rms_mm: result.fit_rms_mm,
+            roll_deg: result.roll_deg,
+            verdict: result.verdict,
+            expect_met,
+            time_ms,
+        };
+        Ok((result, m))
+    }
+}
+
+/// Summary of one method over a dataset.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MethodSummary {
+    /// Method.
+    pub method: EvalMethod,
+    /// Mean floor IoU over frames with a mask.
+    pub mean_floor_iou: f64,
+    /// Lowest floor IoU and its frame.
+    pub min_floor_iou: f64,
+    /// Frame with the lowest IoU.
+    pub worst_frame: String,
+    /// Mean floor recall.
+    pub mean_floor_recall: f64,
+    /// Mean obstacle precision.
+    pub mean_obstacle_precision: f64,
+    /// Frames without a mask whose expectation holds / all such frames.
+    pub negatives_met: usize,
+    /// Frames without a mask.
+    pub negatives: usize,
+}
+
+/// Summarises the metrics of one method.
+pub fn summarise(method: EvalMethod, rows: &[FrameMetrics]) -> MethodSummary {
+    let labelled: Vec<&FrameMetrics> = rows
+        .iter()
+        .filter(|r| r.method == method && r.floor_iou.is_some())
+        .collect();
+    let n = labelled.len().max(1) as f64;
+    let mean = |f: &dyn Fn(&FrameMetrics) -> f64| labelled.iter().map(|r| f(r)).sum::<f64>() / n;
+    let (mut min, mut worst) = (f64::INFINITY, String::new());
+    for r in &labelled {
+        let v = r.floor_iou.unwrap_or(0.0);
+        if v < min {
+            min = v;
+            worst = r.frame.clone();
+        }
+    }
+    let neg: Vec<&FrameMetrics> = rows
+        .iter()
+        .filter(|r| r.method == method && r.expect_met.is_some())
+        .collect();
+    MethodSummary {
+        method,
+        mean_floor_iou: mean(&|r| r.floor_iou.unwrap_or(0.0)),
+        min_floor_iou: if labelled.is_empty() { 0.0 } else { min },
+        worst_frame: worst,
+        mean_floor_recall: mean(&|r| r.floor_recall.unwrap_or(0.0)),
+        mean_obstacle_precision: mean(&|r| r.obstacle_precision.unwrap_or(0.0)),
+        negatives_met: neg.iter().filter(|r| r.expect_met == Some(true)).count(),
+        negatives: neg.len(),
+    }
+}
+
+/// The targets `landsim eval --check` enforces.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Targets {
+    /// Lowest acceptable mean floor IoU (0.6).
+    pub mean_floor_iou: f64,
+    /// Lowest acceptable per-frame floor IoU (0.3).
+    pub min_floor_iou: f64,
+}
+
+impl Default for Targets {
+    fn default() -> Self {
+        Self {
+            mean_floor_iou: 0.6,
+            min_floor_iou: 0.3,
+        }
+    }
+}
+
+impl Targets {
+    /// What `s` misses, one line each (empty when every target is met).
+    pub fn misses(&self, s: &MethodSummary) -> Vec<String> {
+        let mut out = Vec::new();
+        if s.mean_floor_iou < self.mean_floor_iou {
+            out.push(format!(
+                "{}: mean floor IoU {:.3} < {:.2}",
+                s.method.name(),
+                s.mean_floor_iou,
+                self.mean_floor_iou
+            ));
+        }
+        if s.min_floor_iou < self.min_floor_iou {
+            out.push(format!(
+                "{}: floor IoU {:.3} on {} < {:.2}",
+                s.method.name(),
+                s.min_floor_iou,
+                s.worst_frame,
+                self.min_floor_iou
+            ));
+        }
+        if s.negatives_met < s.negatives {
+            out.push(format!(
+                "{}: {} of {} negative frames came out as forbidden",
+                s.method.name(),
+                s.negatives - s.negatives_met,
+                s.negatives
+            ));
+        }
+        out
+    }
+}
+
+/// Renders the overlay: a shaded depth preview (near bright, far dark, no reading black)
+/// tinted green where detected ground agrees with the label, red where ground was detected
+/// on a non-floor pixel, blue where labelled floor was missed; without a label, detected
+/// ground is tinted green. RGB bytes, row-major.
+pub fn render_overlay(frame: &LabelledFrame, predicted: &[u8]) -> Vec<u8> {
+    let labels = frame.label_classes();
+    let mut out = Vec::with_capacity(frame.depth.len() * 3);
+    for (i, &d) in frame.depth.iter().enumerate() {
+        let g = if d == 0 {
+            0.0
+        } else {
+            230.0 - 180.0 * (f64::from(d.min(6000)) / 6000.0)
+        };
+        let p = predicted.get(i).copied().unwrap_or(OBSTACLE);
+        let l = labels.as_ref().map(|l| l[i]);
+        let tint: Option<[f64; 3]> = match (p == GROUND, l) {
+            (true, Some(GROUND)) | (true, None) => Some([40.0, 220.0, 60.0]),
+            (true, Some(OBSTACLE)) => Some([240.0, 40.0, 40.0]),
+            (false, Some(GROUND)) => Some([50.0, 90.0, 255.0]),
+            _ => None,
+        };
+        let px = match tint {
+            Some(t) => [
+                0.45 * g + 0.55 * t[0],
+                0.45 * g + 0.55 * t[1],
+                0.45 * g + 0.55 * t[2],
+            ],
+            None => [g, g, g],
+        };
+        out.extend(px.iter().map(|&c| c.clamp(0.0, 255.0) as u8));
+    }
+    out
+}
+
+/// Writes an 8-bit RGB PNG (temporary name, then renamed).
+pub fn write_rgb_png(
+    path: &Path,
+    width: usize,
+    height: usize,
+    rgb: &[u8],
+) -> Result<(), EvalError> {
+    let err = |m: String| EvalError::Write {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let tmp = path.with_extension("png.tmp");
+    {
+        let f = std::fs::File::create(&tmp).map_err(|e| err(e.to_string()))?;
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(f), width as u32, height as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().map_err(|e| err(e.to_string()))?;
+        w.write_image_data(&rgb[..width * height * 3])
+            .map_err(|e| err(e.to_string()))?;
+        w.finish().map_err(|e| err(e.to_string()))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+}
