@@ -19,6 +19,7 @@
 pub mod arming;
 mod autopilot;
 pub mod control;
+pub mod endpoint;
 pub mod estimator;
 pub mod failsafe;
 pub mod hal;
@@ -26,6 +27,7 @@ pub mod land_detector;
 pub mod mavlink;
 pub mod modes;
 pub mod params;
+pub mod transport;
 
 pub use autopilot::{Autopilot, AutopilotError, LandedState, ModeChangeError, Status};
 pub use modes::{Mode, PilotInput};

@@ -20,6 +20,8 @@ pub mod commands;
 pub mod frames;
 pub mod heartbeat;
 pub mod params_protocol;
+pub mod rc_override;
+pub mod streams;
 
 use ::mavlink::dialects::ardupilotmega::{MavMessage, MavSeverity, STATUSTEXT_DATA};
 use ::mavlink::Message;
