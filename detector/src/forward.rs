@@ -37,19 +37,29 @@ pub struct ForwardConfig {
     pub min_height_m: f64,
     /// Highest camera height above the floor the slope search admits, m.
     pub max_height_m: f64,
+    /// Steepest downward pitch the slope search admits, degrees. A forward view: near 90°
+    /// the floor's inverse depth is flat in the rows, like a wall's, and the two cannot be
+    /// told apart by slope (use [`crate::Method::Lz`] for a down-facing camera).
+    pub max_pitch_down_deg: f64,
     /// Rows sampled for the two-row line hypotheses.
     pub candidate_rows: usize,
     /// Weight of a row beyond the line against a row on it.
     pub beyond_weight: f64,
+    /// Fraction of each row's farthest readings ignored by the envelope (at least two):
+    /// real frames carry isolated readings beyond the floor (reflections, mixed pixels at
+    /// depth edges), which the plain row maximum follows.
+    pub drop_fraction: f64,
 }
 
 impl Default for ForwardConfig {
     fn default() -> Self {
         Self {
-            min_height_m: 0.3,
-            max_height_m: 4.0,
-            candidate_rows: 160,
-            beyond_weight: 3.0,
+            min_height_m: 0.2,
+            max_height_m: 3.0,
+            max_pitch_down_deg: 60.0,
+            candidate_rows: 120,
+            beyond_weight: 1.0,
+            drop_fraction: 0.03,
         }
     }
 }
@@ -85,6 +95,9 @@ pub struct ForwardDetector {
     components: Components,
     rows: Vec<usize>,
     inlier: Vec<bool>,
+    per_row: Vec<Vec<u16>>,
+    env: Vec<u16>,
+    count: Vec<u32>,
     /// The line of the last frame, if one was found.
     pub line: Option<InverseLine>,
 }
@@ -121,6 +134,7 @@ impl ForwardDetector {
         r.roll_deg = map.theta().to_degrees();
         let rows = map.rows();
         self.stage.envelope(frame, &map, cfg);
+        self.robust_envelope(frame, &map, cfg);
         self.line = self.fit_line(rows, cfg, frame.intrinsics().fy);
         let counts = match self.line {
             Some(line) => {
@@ -191,6 +205,49 @@ impl ForwardDetector {
         r
     }
 
+    /// Replaces the stage's filtered envelope by the median-filtered row quantile that
+    /// ignores the farthest [`ForwardConfig::drop_fraction`] of each row's readings.
+    fn robust_envelope(&mut self, frame: &DepthFrame<'_>, map: &RowMap, cfg: &DetectorConfig) {
+        let rows = map.rows();
+        self.per_row.resize_with(rows, Vec::new);
+        for r in self.per_row.iter_mut() {
+            r.clear();
+        }
+        let last = rows - 1;
+        for v in 0..frame.height() {
+            let (start, step) = map.fixed_point_row(v);
+            for (u, &d) in frame.row(v).iter().enumerate() {
+                if d != 0 && d <= cfg.max_depth_mm {
+                    let r = (((start + u as i64 * step).max(0) >> 16) as usize).min(last);
+                    self.per_row[r].push(d);
+                }
+            }
+        }
+        self.env.resize(rows, 0);
+        self.count.resize(rows, 0);
+        for (i, r) in self.per_row.iter_mut().enumerate() {
+            self.count[i] = r.len() as u32;
+            if r.is_empty() {
+                self.env[i] = 0;
+                continue;
+            }
+            r.sort_unstable();
+            let drop = ((r.len() as f64 * self.forward.drop_fraction) as usize)
+                .max(2)
+                .min(r.len() - 1);
+            self.env[i] = r[r.len() - 1 - drop];
+        }
+        let max_count = self.count.iter().copied().max().unwrap_or(0);
+        let min_count = (max_count / 50).max(2).min(max_count.max(1));
+        crate::envelope::median_filter(
+            &self.env,
+            &self.count,
+            min_count,
+            cfg.median_window,
+            &mut self.stage.filtered[..rows],
+        );
+    }
+
     /// The two-row line search and least-squares refinement on the filtered envelope.
     fn fit_line(&mut self, rows: usize, cfg: &DetectorConfig, fy: f64) -> Option<InverseLine> {
         let env = &self.stage.filtered[..rows];
@@ -202,26 +259,31 @@ impl ForwardDetector {
         if self.rows.len() < 10 {
             return None;
         }
-        // b = cos θ / (h · f_y) (1/mm per row) for h in [min, max] and θ up to 80°.
+        // b = cos θ / (h · f_y) (1/mm per row) for h in [min, max] and θ up to the steepest pitch.
         let b_max = 1.0 / (self.forward.min_height_m * 1000.0 * fy);
-        let b_min = 80f64.to_radians().cos() / (self.forward.max_height_m * 1000.0 * fy);
+        let b_min = self.forward.max_pitch_down_deg.to_radians().cos().max(0.0)
+            / (self.forward.max_height_m * 1000.0 * fy);
         let n = self.rows.len();
         let step = (n / self.forward.candidate_rows.max(2)).max(1);
         let th = cfg.threshold;
+        // Support of a line: rows whose envelope lies within the band T(c) of it, minus the
+        // weighted rows whose envelope lies beyond it (the floor is the farthest surface of
+        // its row, so a line with readings beyond it is an object plane).
+        let beyond_weight = self.forward.beyond_weight;
         let score = |line: &InverseLine| -> f64 {
             let mut s = 0.0;
             for &i in &self.rows {
                 let c = line.depth(i as f64);
                 let e = env[i];
                 if !c.is_finite() {
-                    s -= self.forward.beyond_weight;
+                    s -= beyond_weight;
                     continue;
                 }
                 let t = th.at(c);
                 if (e - c).abs() < t {
                     s += 1.0;
                 } else if e > c + t {
-                    s -= self.forward.beyond_weight;
+                    s -= beyond_weight;
                 }
             }
             s
