@@ -148,7 +148,10 @@ impl ForwardDetector {
                     } else {
                         f64::NAN
                     };
-                    if self.inlier.get(i).copied().unwrap_or(false) {
+                    if c.is_finite()
+                        && c <= f64::from(cfg.max_depth_mm)
+                        && (e - c).abs() < cfg.threshold.at(c)
+                    {
                         se += (e - c) * (e - c);
                         n += 1;
                     }
