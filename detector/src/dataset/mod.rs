@@ -111,7 +111,7 @@ impl LabelledFrame {
     /// Checks sizes, mask values, intrinsics and that a frame without a mask has an
     /// expectation. `origin` names the frame in errors.
     pub fn validate(&self, origin: &str) -> Result<(), DatasetError> {
-        let n = self.width.checked_mul(self.height).unwrap_or(usize::MAX);
+        let n = self.width.saturating_mul(self.height);
         if self.width == 0 || self.height == 0 || self.depth.len() != n {
             return Err(DatasetError::Shape {
                 path: origin.to_string(),
