@@ -196,7 +196,10 @@ impl ForwardDetector {
                 (Verdict::Unknown, Reason::TooFewReadings)
             } else if !classified {
                 (Verdict::Unknown, Reason::FitFailed)
-            } else if r.fit_rms_mm.is_some_and(|e| e.is_nan() || e > cfg.max_fit_rms_mm) {
+            } else if r
+                .fit_rms_mm
+                .is_some_and(|e| e.is_nan() || e > cfg.max_fit_rms_mm)
+            {
                 (Verdict::Unknown, Reason::FitUntrusted)
             } else if r.obstacles > 0 {
                 (Verdict::Unsafe, Reason::Obstacle)
