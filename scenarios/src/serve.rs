@@ -20,8 +20,7 @@ use crate::link::{VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID};
 use crate::report::{Event, RunResult, TouchdownReport};
 use crate::runner::trajectory::{self, TrajectorySample, SAMPLE_HZ};
 use crate::runner::{
-    attitude_deg, describe_crash, surface_name, RunError, VehicleSim, AIRBORNE_HEIGHT_M,
-    PHYSICS_HZ,
+    attitude_deg, describe_crash, surface_name, RunError, VehicleSim, AIRBORNE_HEIGHT_M, PHYSICS_HZ,
 };
 use autopilot_shim::endpoint::VehicleEndpoint;
 use autopilot_shim::mavlink::streams::GeoOrigin;
@@ -100,10 +99,11 @@ struct Session {
 impl Session {
     fn log(&mut self, stamp: u64, bytes: &[u8]) -> Result<(), ServeError> {
         if let Some(t) = self.tlog.as_mut() {
-            t.write_packet(stamp, bytes).map_err(|source| ServeError::Tlog {
-                path: self.tlog_path.clone().unwrap_or_default(),
-                source,
-            })?;
+            t.write_packet(stamp, bytes)
+                .map_err(|source| ServeError::Tlog {
+                    path: self.tlog_path.clone().unwrap_or_default(),
+                    source,
+                })?;
         }
         Ok(())
     }
@@ -116,7 +116,10 @@ impl Session {
         };
         self.sequence = self.sequence.wrapping_add(1);
         self.packets += 1;
-        if let Some(text) = autopilot_shim::mavlink::statustext_of(msg) {
+        if let MavMessage::STATUSTEXT(st) = msg {
+            let text = String::from_utf8_lossy(st.text.as_ref())
+                .trim_end_matches('\0')
+                .to_string();
             self.events.push(Event {
                 time_s: now,
                 text: format!("autopilot: {text}"),
@@ -273,7 +276,10 @@ pub fn serve(
     let (outcome, detail) = if let Some(c) = &crash {
         (Outcome::Crashed, c.clone())
     } else if touchdown.is_some() && !sim.autopilot().armed() {
-        (Outcome::Landed, format!("landed and disarmed; {stop_reason}"))
+        (
+            Outcome::Landed,
+            format!("landed and disarmed; {stop_reason}"),
+        )
     } else {
         (Outcome::Completed, stop_reason)
     };
