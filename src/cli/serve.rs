@@ -85,10 +85,15 @@ pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
         .map(|a| a.parse::<Address>().map_err(|e| bad_input(e.to_string())))
         .collect::<anyhow::Result<Vec<_>>>()?;
     if !(args.speedup.is_finite() && args.speedup > 0.0) {
-        return Err(bad_input(format!("--speedup must be > 0, got {}", args.speedup)));
+        return Err(bad_input(format!(
+            "--speedup must be > 0, got {}",
+            args.speedup
+        )));
     }
     if args.duration.is_some_and(|d| !(d.is_finite() && d >= 0.0)) {
-        return Err(bad_input("--duration must be a non-negative number of seconds"));
+        return Err(bad_input(
+            "--duration must be a non-negative number of seconds",
+        ));
     }
     let origin = match &args.home {
         Some(h) => parse_home(h)?,
