@@ -43,15 +43,22 @@ def main():
     if master.mav_type != mavutil.mavlink.MAV_TYPE_QUADROTOR:
         fail(f"vehicle type {master.mav_type}, expected QUADROTOR")
 
+    # GUIDED needs a position estimate: retry until the heartbeat shows it (ArduCopter
+    # answers TEMPORARILY_REJECTED meanwhile)
+    deadline = time.time() + STEP_TIMEOUT_S
+    while True:
+        master.set_mode("GUIDED")
+        hb = master.recv_match(type="HEARTBEAT", blocking=True, timeout=1.0)
+        if hb is not None and hb.get_srcSystem() == master.target_system and hb.custom_mode == 4:
+            break
+        if time.time() > deadline:
+            fail("GUIDED never shown in HEARTBEAT")
+    print("GUIDED")
+
     # pre-arm: wait until SYS_STATUS says the pre-arm checks pass (as MAVSDK's "armable")
     prearm = mavutil.mavlink.MAV_SYS_STATUS_PREARM_CHECK
     wait_for(master, "pre-arm checks passing",
              lambda m: m.onboard_control_sensors_health & prearm, types="SYS_STATUS")
-
-    master.set_mode("GUIDED")
-    wait_for(master, "GUIDED in HEARTBEAT",
-             lambda m: m.get_srcSystem() == master.target_system and m.custom_mode == 4,
-             types="HEARTBEAT")
 
     master.arducopter_arm()
     deadline = time.time() + STEP_TIMEOUT_S
