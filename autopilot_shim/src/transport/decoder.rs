@@ -7,6 +7,9 @@ use ::mavlink::error::{MessageReadError, ParserError};
 use ::mavlink::{MAVLinkMessageRaw, MavHeader, MavlinkReader, Message, SigningData};
 
 /// One received frame.
+// Short-lived values handed straight to the endpoint: boxing the message would cost an
+// allocation per frame for nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Incoming {
     /// A decoded message.

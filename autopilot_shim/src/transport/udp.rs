@@ -63,23 +63,18 @@ impl UdpLink {
     }
 
     pub(crate) fn receive(&mut self, signing: Option<&SigningData>, out: &mut Vec<Incoming>) {
-        loop {
-            match self.socket.recv_from(&mut self.buf) {
-                Ok((n, from)) => {
-                    if !self.fixed && !self.peers.contains(&from) {
-                        if self.peers.len() >= MAX_PEERS {
-                            self.peers.remove(0);
-                        }
-                        self.peers.push(from);
-                    }
-                    self.reader.push(&self.buf[..n]);
-                    self.reader.drain(signing, out);
+        // Stops at WouldBlock (nothing more now) and at any other error: ICMP port
+        // unreachable from a ground station not yet listening (reported on Linux as
+        // ConnectionRefused) is transient for a datagram socket.
+        while let Ok((n, from)) = self.socket.recv_from(&mut self.buf) {
+            if !self.fixed && !self.peers.contains(&from) {
+                if self.peers.len() >= MAX_PEERS {
+                    self.peers.remove(0);
                 }
-                // WouldBlock: nothing more now. Other errors (ICMP port unreachable from a
-                // ground station not yet listening, reported on Linux as ConnectionRefused)
-                // are transient for a datagram socket: stop for this round.
-                Err(_) => break,
+                self.peers.push(from);
             }
+            self.reader.push(&self.buf[..n]);
+            self.reader.drain(signing, out);
         }
     }
 
