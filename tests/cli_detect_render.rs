@@ -54,7 +54,12 @@ fn detect_a_bare_floor_is_safe_and_exits_0() {
         mask.to_str().unwrap(),
     ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let json: serde_json::Value = serde_json::from_str(&stdout).expect("--json prints JSON");
     assert_eq!(json["verdict"], "safe");
     for key in [
@@ -101,7 +106,10 @@ fn detect_bad_input_exits_2_with_a_reason() {
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), 4, 4);
     enc.set_color(png::ColorType::Grayscale);
     enc.set_depth(png::BitDepth::Eight);
-    enc.write_header().unwrap().write_image_data(&[7u8; 16]).unwrap();
+    enc.write_header()
+        .unwrap()
+        .write_image_data(&[7u8; 16])
+        .unwrap();
     let out = landsim(&["detect", eight.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr).to_lowercase();
@@ -127,7 +135,12 @@ fn render_writes_the_four_files_on_the_cpu_renderer() {
         "--out",
         out_dir.to_str().unwrap(),
     ]);
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     for f in ["depth.png", "preview.png", "labels.png", "frame.json"] {
         assert!(out_dir.join(f).is_file(), "{f} written");
     }
@@ -143,6 +156,15 @@ fn render_refuses_a_negative_time_and_an_unknown_renderer() {
     let s = scenario.to_str().unwrap();
     let out = landsim(&["render", s, "--at", "-1", "--out", "/tmp/never"]);
     assert_eq!(out.status.code(), Some(2));
-    let out = landsim(&["render", s, "--at", "1", "--renderer", "magic", "--out", "/tmp/never"]);
+    let out = landsim(&[
+        "render",
+        s,
+        "--at",
+        "1",
+        "--renderer",
+        "magic",
+        "--out",
+        "/tmp/never",
+    ]);
     assert_eq!(out.status.code(), Some(2));
 }

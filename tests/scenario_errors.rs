@@ -72,7 +72,10 @@ fn misspelt_step_lists_the_known_steps() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("bad.toml:"), "{err}");
     assert!(err.contains("tkeoff"), "{err}");
-    assert!(err.contains("takeoff"), "the message lists what was expected: {err}");
+    assert!(
+        err.contains("takeoff"),
+        "the message lists what was expected: {err}"
+    );
 }
 
 #[test]

@@ -64,7 +64,9 @@ fn hover_gusts_holds_position_and_altitude() {
     let h = check(&r, "hover_horizontal_rms_max_m")["value"]
         .as_f64()
         .unwrap();
-    let v = check(&r, "hover_altitude_rms_max_m")["value"].as_f64().unwrap();
+    let v = check(&r, "hover_altitude_rms_max_m")["value"]
+        .as_f64()
+        .unwrap();
     assert!(h < 0.3, "horizontal RMS {h}");
     assert!(v < 0.1, "altitude RMS {v}");
 }
@@ -117,7 +119,12 @@ fn the_tlog_holds_the_mavlink_stream() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let status = Command::new(env!("CARGO_BIN_EXE_landsim"))
-        .args(["run", scene("land_10m.toml").to_str().unwrap(), "--tlog", "--out"])
+        .args([
+            "run",
+            scene("land_10m.toml").to_str().unwrap(),
+            "--tlog",
+            "--out",
+        ])
         .arg(&out)
         .status()
         .unwrap();
@@ -127,5 +134,8 @@ fn the_tlog_holds_the_mavlink_stream() {
     assert!(bytes.len() > 1000);
     assert_eq!(bytes[8], 0xFD, "first packet is MAVLink 2");
     let t0 = u64::from_be_bytes(bytes[..8].try_into().unwrap());
-    assert!(t0 >= 1_767_225_600_000_000, "timestamps are on the sim epoch");
+    assert!(
+        t0 >= 1_767_225_600_000_000,
+        "timestamps are on the sim epoch"
+    );
 }

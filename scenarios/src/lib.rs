@@ -7,10 +7,10 @@
 
 #![warn(missing_docs)]
 
+pub mod companion;
 pub mod format;
 pub mod link;
 pub mod report;
 pub mod runner;
 pub mod serve;
-pub mod companion;
 pub mod suite;

@@ -76,8 +76,10 @@ pub fn shard(jobs: Vec<Job>, index: usize, count: usize) -> Vec<Job> {
 }
 
 fn stem(path: &Path) -> String {
-    path.file_stem()
-        .map_or_else(|| "scenario".to_string(), |s| s.to_string_lossy().into_owned())
+    path.file_stem().map_or_else(
+        || "scenario".to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
 }
 
 fn failed_entry(name: String, seed: Option<u64>, artifacts: PathBuf, why: String) -> Entry {
@@ -205,7 +207,9 @@ fn write_png(path: &Path, w: u32, h: u32, depth: png::BitDepth, data: &[u8]) -> 
         enc.set_color(png::ColorType::Grayscale);
         enc.set_depth(depth);
         let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-        writer.write_image_data(data).map_err(std::io::Error::other)?;
+        writer
+            .write_image_data(data)
+            .map_err(std::io::Error::other)?;
         writer.finish().map_err(std::io::Error::other)
     })
     .map_err(|e| format!("{}: {e}", path.display()))
@@ -217,7 +221,9 @@ mod tests {
 
     #[test]
     fn shards_partition_the_jobs() {
-        let files: Vec<PathBuf> = (0..5).map(|i| PathBuf::from(format!("s{i}.toml"))).collect();
+        let files: Vec<PathBuf> = (0..5)
+            .map(|i| PathBuf::from(format!("s{i}.toml")))
+            .collect();
         let all = jobs(&files, 3);
         assert_eq!(all.len(), 15);
         let mut seen = Vec::new();
@@ -227,7 +233,10 @@ mod tests {
         seen.sort_by(|a, b| (&a.scenario, a.seed_index).cmp(&(&b.scenario, b.seed_index)));
         let mut expected = all.clone();
         expected.sort_by(|a, b| (&a.scenario, a.seed_index).cmp(&(&b.scenario, b.seed_index)));
-        assert_eq!(seen, expected, "the shards together are the whole suite, once");
+        assert_eq!(
+            seen, expected,
+            "the shards together are the whole suite, once"
+        );
         assert_eq!(shard(all.clone(), 2, 4), shard(all, 2, 4), "deterministic");
     }
 

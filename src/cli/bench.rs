@@ -134,10 +134,8 @@ fn closed_loop_direct_rtf(scenario: &Scenario) -> anyhow::Result<f64> {
         vehicle.step(|ap, now| -> anyhow::Result<()> {
             // The same script as the scenario's mission, as direct calls.
             match phase {
-                0 if now >= 1.0 => {
-                    if ap.set_mode(Mode::Guided).is_ok() && ap.arm(false).is_ok() {
-                        phase = 1;
-                    }
+                0 if now >= 1.0 && ap.set_mode(Mode::Guided).is_ok() && ap.arm(false).is_ok() => {
+                    phase = 1;
                 }
                 1 if ap.takeoff(10.0).is_ok() => phase = 2,
                 2 if ap.status().position.z > 9.5 => {
@@ -278,10 +276,7 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
             scenario.file.expect.time_limit_s
         ),
     ));
-    for (ideal, label, target) in [
-        (false, "full error model", 8.0),
-        (true, "ideal", 8.0),
-    ] {
+    for (ideal, label, target) in [(false, "full error model", 8.0), (true, "ideal", 8.0)] {
         let mut name = String::new();
         let ms = measure(r, || {
             let (ms, n) = kinect_frame_ms(&args.renderer, ideal)?;
@@ -341,8 +336,14 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Verdict> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        println!("machine: {} (median of {} runs)", report.machine, report.repeats);
-        println!("{:<40} {:>12} {:<12} {:>8}  note", "figure", "value", "unit", "target");
+        println!(
+            "machine: {} (median of {} runs)",
+            report.machine, report.repeats
+        );
+        println!(
+            "{:<40} {:>12} {:<12} {:>8}  note",
+            "figure", "value", "unit", "target"
+        );
         for f in &report.figures {
             let target = match (f.target, f.meets_target()) {
                 (Some(t), Some(ok)) => format!("{}{t}", if ok { "ok " } else { "MISS " }),

@@ -22,10 +22,16 @@ pub struct EvalArgs {
     /// Where to write eval.json and the overlays (default: no files).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Exit 1 unless A3 meets the targets: mean floor IoU >= 0.6, no frame below 0.3,
-    /// no negative frame with a forbidden verdict.
+    /// Exit 1 unless A3 meets the targets (`--min-mean-iou`, `--min-frame-iou`) and no
+    /// negative frame gets a forbidden verdict.
     #[arg(long)]
     pub check: bool,
+    /// The mean floor IoU `--check` requires of A3 (the goal is 0.6).
+    #[arg(long, default_value_t = 0.6)]
+    pub min_mean_iou: f64,
+    /// The per-frame floor IoU `--check` requires of A3 on every frame (the goal is 0.3).
+    #[arg(long, default_value_t = 0.3)]
+    pub min_frame_iou: f64,
 }
 
 #[derive(serde::Serialize)]
@@ -135,7 +141,10 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
             s.negatives
         );
     }
-    let targets = Targets::default();
+    let targets = Targets {
+        mean_floor_iou: args.min_mean_iou,
+        min_floor_iou: args.min_frame_iou,
+    };
     let mut failures = Vec::new();
     if args.check {
         match summaries.iter().find(|s| s.method == EvalMethod::A3) {
@@ -161,7 +170,10 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
     }
     if args.check {
         if failures.is_empty() {
-            println!("check: a3 meets the targets (mean IoU >= 0.6, every frame >= 0.3, negatives not safe)");
+            println!(
+                "check: a3 meets mean IoU >= {}, every frame >= {}, negatives not safe",
+                targets.mean_floor_iou, targets.min_floor_iou
+            );
         } else {
             for f in &failures {
                 println!("check FAILED: {f}");

@@ -6,8 +6,8 @@ pub mod detect;
 pub mod eval;
 pub mod render;
 pub mod run;
-pub mod suite;
 pub mod serve;
+pub mod suite;
 
 use std::fmt;
 use std::process::ExitCode;
@@ -59,7 +59,10 @@ pub fn bad_input(message: impl Into<String>) -> anyhow::Error {
 
 /// Exit code for an error: 2 when any cause in its chain is [`BadInput`], otherwise 1.
 pub fn error_exit_code(error: &anyhow::Error) -> ExitCode {
-    if error.chain().any(|c| c.downcast_ref::<BadInput>().is_some()) {
+    if error
+        .chain()
+        .any(|c| c.downcast_ref::<BadInput>().is_some())
+    {
         ExitCode::from(2)
     } else {
         ExitCode::from(1)

@@ -85,6 +85,9 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<Verdict> {
         100.0 * frame.valid_fraction(),
         renderer_name
     );
-    println!("wrote depth.png, preview.png, labels.png, frame.json in {}", args.out.display());
+    println!(
+        "wrote depth.png, preview.png, labels.png, frame.json in {}",
+        args.out.display()
+    );
     Ok(Verdict::Pass)
 }

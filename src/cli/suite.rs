@@ -108,8 +108,12 @@ pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
         .renderer
         .parse()
         .map_err(|e: sim::kinect::KinectError| bad_input(format!("--renderer: {e}")))?;
-    let files = suite::discover(&args.dir)
-        .map_err(|e| bad_input(format!("{}: cannot read the folder: {e}", args.dir.display())))?;
+    let files = suite::discover(&args.dir).map_err(|e| {
+        bad_input(format!(
+            "{}: cannot read the folder: {e}",
+            args.dir.display()
+        ))
+    })?;
     if files.is_empty() {
         return Err(bad_input(format!(
             "{}: no scenario files (*.toml) found",

@@ -394,7 +394,12 @@ impl Companion {
         if let Some((command, sent)) = self.pending {
             if now - sent > ACK_TIMEOUT_S {
                 self.pending = None;
-                self.decide(now, None, State::Failed, format!("no acknowledgement of {command:?}"));
+                self.decide(
+                    now,
+                    None,
+                    State::Failed,
+                    format!("no acknowledgement of {command:?}"),
+                );
             }
             return;
         }
@@ -405,6 +410,26 @@ impl Companion {
             self.state,
             State::Connect | State::SetGuided | State::Arm | State::Done | State::Failed
         );
+        let guided_states = matches!(
+            self.state,
+            State::Transit { .. }
+                | State::Assess { .. }
+                | State::Reposition { .. }
+                | State::Confirm { .. }
+                | State::Descend { .. }
+                | State::ReturnHome
+        );
+        if guided_states && t.mode != mode::GUIDED {
+            // A failsafe or a ground station took over: stop steering, wait for the landing.
+            let m = t.mode;
+            self.decide(
+                now,
+                None,
+                State::Land,
+                format!("the autopilot left GUIDED (mode {m}): standing aside"),
+            );
+            return;
+        }
         if flying && self.state != State::Takeoff && !t.armed && t.on_ground {
             // The autopilot landed on its own (a failsafe, or a ground station's command).
             self.decide(now, None, State::Done, "the vehicle landed and disarmed");
@@ -425,7 +450,12 @@ impl Companion {
                 }
                 if t.heartbeat_seen && t.position_seen && t.attitude_seen {
                     self.started_s = Some(now);
-                    self.decide(now, None, State::SetGuided, "vehicle heard; asking for GUIDED");
+                    self.decide(
+                        now,
+                        None,
+                        State::SetGuided,
+                        "vehicle heard; asking for GUIDED",
+                    );
                 }
             }
             State::SetGuided => {
@@ -447,7 +477,12 @@ impl Companion {
                         now,
                     );
                     let alt = self.cfg.search_altitude_m;
-                    self.decide(now, None, State::Takeoff, format!("armed; taking off to {alt} m"));
+                    self.decide(
+                        now,
+                        None,
+                        State::Takeoff,
+                        format!("armed; taking off to {alt} m"),
+                    );
                 } else {
                     self.send_command(
                         commands::arm(self.target_system, true),
@@ -473,7 +508,10 @@ impl Companion {
                     self.decide(
                         now,
                         None,
-                        State::Assess { index, since_s: now },
+                        State::Assess {
+                            index,
+                            since_s: now,
+                        },
                         format!("over search point {} ({:.2}, {:.2})", index + 1, p.x, p.y),
                     );
                 }
@@ -482,7 +520,12 @@ impl Companion {
                 if self.budget_spent(now) {
                     return self.start_fallback(now, None);
                 }
-                self.send_target(self.search_points[index], self.cfg.search_altitude_m, None, now);
+                self.send_target(
+                    self.search_points[index],
+                    self.cfg.search_altitude_m,
+                    None,
+                    now,
+                );
                 if now - since_s > self.cfg.dwell_s {
                     let next = (index + 1) % self.search_points.len().max(1);
                     self.decide(
@@ -496,7 +539,12 @@ impl Companion {
             State::Reposition { target } => {
                 self.send_target(target, self.cfg.search_altitude_m, None, now);
                 if self.over(target) {
-                    self.decide(now, None, State::Confirm { target }, "over the landing point");
+                    self.decide(
+                        now,
+                        None,
+                        State::Confirm { target },
+                        "over the landing point",
+                    );
                 }
             }
             State::Confirm { target } => {
@@ -519,7 +567,12 @@ impl Companion {
                         MavCmd::MAV_CMD_DO_SET_MODE,
                         now,
                     );
-                    self.decide(now, None, State::Fallback(Fallback::LandHome), "over home; LAND");
+                    self.decide(
+                        now,
+                        None,
+                        State::Fallback(Fallback::LandHome),
+                        "over home; LAND",
+                    );
                 }
             }
             State::Land | State::Fallback(Fallback::Rtl | Fallback::LandHome) => {
@@ -568,7 +621,9 @@ impl Companion {
         } else {
             self.detector.detect(&view)
         };
-        let trustworthy = result.fit_rms_mm.is_some_and(|r| r <= self.cfg.max_fit_rms_mm);
+        let trustworthy = result
+            .fit_rms_mm
+            .is_some_and(|r| r <= self.cfg.max_fit_rms_mm);
         let pose = CameraPose::from_vehicle(
             &self.mount,
             self.telemetry.position_m,
@@ -585,7 +640,9 @@ impl Companion {
         let index = frame.frame_index;
         let mask = result.mask.clone();
         match self.state {
-            State::Assess { index: point_index, .. } => {
+            State::Assess {
+                index: point_index, ..
+            } => {
                 if let Some(a) = self.extend_streak(assessment) {
                     self.candidate = Some(a);
                     self.search_index = point_index;
@@ -600,7 +657,11 @@ impl Companion {
                             target.x,
                             target.y,
                             self.cfg.consistent_frames,
-                            if safe_view { "view safe" } else { "clear disc in an unsafe view" }
+                            if safe_view {
+                                "view safe"
+                            } else {
+                                "clear disc in an unsafe view"
+                            }
                         ),
                     );
                 }
@@ -782,10 +843,16 @@ mod tests {
         let c = DVec2::new(1.0, -2.0);
         let pts = search_points(c, 2.0, 1.0);
         assert_eq!(pts[0], c);
-        assert_eq!(pts.len(), 13, "the 13 grid points within radius 2 of step 1");
+        assert_eq!(
+            pts.len(),
+            13,
+            "the 13 grid points within radius 2 of step 1"
+        );
         assert!(pts.iter().all(|p| p.distance(c) <= 2.0 + 1e-9));
         // Nearest first.
-        assert!(pts.windows(2).all(|w| w[0].distance(c) <= w[1].distance(c) + 1e-12));
+        assert!(pts
+            .windows(2)
+            .all(|w| w[0].distance(c) <= w[1].distance(c) + 1e-12));
     }
 
     #[test]

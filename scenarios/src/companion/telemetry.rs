@@ -32,22 +32,20 @@ impl VehicleTelemetry {
         match msg {
             MavMessage::HEARTBEAT(hb) => {
                 self.heartbeat_seen = true;
-                self.armed = hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+                self.armed = hb
+                    .base_mode
+                    .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
                 self.mode = hb.custom_mode;
             }
             MavMessage::LOCAL_POSITION_NED(p) => {
                 self.position_seen = true;
                 self.position_m = DVec3::new(f64::from(p.y), f64::from(p.x), -f64::from(p.z));
-                self.velocity_mps =
-                    DVec3::new(f64::from(p.vy), f64::from(p.vx), -f64::from(p.vz));
+                self.velocity_mps = DVec3::new(f64::from(p.vy), f64::from(p.vx), -f64::from(p.vz));
             }
             MavMessage::ATTITUDE(a) => {
                 self.attitude_seen = true;
-                self.attitude = attitude_from_ned(
-                    f64::from(a.roll),
-                    f64::from(a.pitch),
-                    f64::from(a.yaw),
-                );
+                self.attitude =
+                    attitude_from_ned(f64::from(a.roll), f64::from(a.pitch), f64::from(a.yaw));
             }
             MavMessage::EXTENDED_SYS_STATE(s) => {
                 self.on_ground = s.landed_state == MavLandedState::MAV_LANDED_STATE_ON_GROUND;

@@ -157,14 +157,20 @@ fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), Scenar
             "expected a finite angle in degrees",
         ));
     }
-    let param_error = |e: sim::plant::ParamError| ScenarioError::invalid(path, source, &e.field, e.message);
-    v.airframe.validate("vehicle.airframe").map_err(param_error)?;
+    let param_error =
+        |e: sim::plant::ParamError| ScenarioError::invalid(path, source, &e.field, e.message);
+    v.airframe
+        .validate("vehicle.airframe")
+        .map_err(param_error)?;
     v.battery.validate("vehicle.battery").map_err(param_error)?;
-    file.world.wind.validate("world.wind").map_err(param_error)?;
+    file.world
+        .wind
+        .validate("world.wind")
+        .map_err(param_error)?;
     let scene = file.world.scene();
-    scene
-        .validate()
-        .map_err(|e| ScenarioError::invalid(path, source, &format!("world.{}", e.field), &e.message))?;
+    scene.validate().map_err(|e| {
+        ScenarioError::invalid(path, source, &format!("world.{}", e.field), &e.message)
+    })?;
     file.sensors
         .flight_config()
         .validate()
@@ -228,8 +234,14 @@ fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), Scenar
             "expect.hover_horizontal_rms_max_m",
             x.hover_horizontal_rms_max_m,
         ),
-        ("expect.hover_altitude_rms_max_m", x.hover_altitude_rms_max_m),
-        ("expect.min_obstacle_clearance_m", x.min_obstacle_clearance_m),
+        (
+            "expect.hover_altitude_rms_max_m",
+            x.hover_altitude_rms_max_m,
+        ),
+        (
+            "expect.min_obstacle_clearance_m",
+            x.min_obstacle_clearance_m,
+        ),
     ];
     for (field, value) in optional_limits {
         if let Some(value) = value {
@@ -260,7 +272,11 @@ fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), Scenar
     Ok(())
 }
 
-fn validate_mission(path: &Path, source: &str, mission: &[MissionStep]) -> Result<(), ScenarioError> {
+fn validate_mission(
+    path: &Path,
+    source: &str,
+    mission: &[MissionStep],
+) -> Result<(), ScenarioError> {
     let mut armed = false;
     for (i, step) in mission.iter().enumerate() {
         let field = |name: &str| format!("mission[{i}].{name}");
@@ -327,16 +343,23 @@ fn resolve_params(path: &Path, source: &str, file: &ScenarioFile) -> Result<Para
     let mut params = Params::defaults();
     if let Some(parm) = &file.vehicle.parm_file {
         let parm_path = path.parent().unwrap_or(Path::new(".")).join(parm);
-        params.load_parm_file(&parm_path).map_err(|e| ScenarioError {
-            path: parm_path.clone(),
-            at: None,
-            field: None,
-            message: e.to_string(),
-        })?;
+        params
+            .load_parm_file(&parm_path)
+            .map_err(|e| ScenarioError {
+                path: parm_path.clone(),
+                at: None,
+                field: None,
+                message: e.to_string(),
+            })?;
     }
     for (name, value) in &file.vehicle.params {
         params.set(name, *value).map_err(|e| {
-            ScenarioError::invalid(path, source, &format!("vehicle.params.{name}"), e.to_string())
+            ScenarioError::invalid(
+                path,
+                source,
+                &format!("vehicle.params.{name}"),
+                e.to_string(),
+            )
         })?;
     }
     Ok(params)

@@ -325,6 +325,10 @@ pub struct Expect {
     /// Minimum horizontal distance from the touchdown point to every obstacle, metres.
     #[serde(default)]
     pub min_obstacle_clearance_m: Option<f64>,
+    /// Texts that must each appear in some event of the run (autopilot STATUSTEXTs, mission
+    /// steps, companion decisions), e.g. `"Battery failsafe"`.
+    #[serde(default)]
+    pub events_include: Vec<String>,
 }
 
 fn default_time_limit() -> f64 {
@@ -347,6 +351,7 @@ impl Default for Expect {
             hover_altitude_rms_max_m: None,
             touchdown_not_on_obstacle: true,
             min_obstacle_clearance_m: None,
+            events_include: Vec::new(),
         }
     }
 }

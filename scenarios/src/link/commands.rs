@@ -98,7 +98,8 @@ mod tests {
 
     #[test]
     fn enu_position_becomes_ned_fields() {
-        let MavMessage::SET_POSITION_TARGET_LOCAL_NED(t) = position_target(1, [1.0, 2.0, 3.0], None)
+        let MavMessage::SET_POSITION_TARGET_LOCAL_NED(t) =
+            position_target(1, [1.0, 2.0, 3.0], None)
         else {
             panic!("wrong message");
         };

@@ -117,7 +117,7 @@ mod tests {
         });
         let (h0, back) = s.transfer(&msg, 0, None).unwrap();
         assert_eq!(back, msg);
-        assert_eq!(h0.system_id, GCS_SYSTEM_ID);
+        assert_eq!(h0.system_id, u32::from(GCS_SYSTEM_ID));
         let (h1, _) = s.transfer(&msg, 0, None).unwrap();
         assert_eq!(h1.sequence, h0.sequence.wrapping_add(1));
     }

@@ -78,8 +78,12 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("run.tlog");
         let mut w = TlogWriter::create(&path).unwrap();
-        w.write_packet(sim_time_to_tlog_us(1.5), &[0xFD, 1, 2]).unwrap();
-        assert!(!path.exists(), "the log must not appear before it is finished");
+        w.write_packet(sim_time_to_tlog_us(1.5), &[0xFD, 1, 2])
+            .unwrap();
+        assert!(
+            !path.exists(),
+            "the log must not appear before it is finished"
+        );
         w.finish().unwrap();
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(bytes.len(), 8 + 3);

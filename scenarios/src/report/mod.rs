@@ -69,7 +69,10 @@ pub fn write_run(
         Ok(())
     })
     .map_err(io_err(&files.trajectory))?;
-    let title = format!("{} (seed {}): {}", result.scenario, result.seed, result.outcome);
+    let title = format!(
+        "{} (seed {}): {}",
+        result.scenario, result.seed, result.outcome
+    );
     plot::write_flight_plot(&files.plot, &title, samples)?;
     // result.json goes last: its presence means the folder is complete.
     atomic::write_atomic(&files.result, result.to_json()?.as_bytes())

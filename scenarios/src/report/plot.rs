@@ -74,7 +74,11 @@ pub fn write_flight_plot(
             .map_err(|e| draw_err(path, e))?;
         let (upper, lower) = root.split_vertically(330);
 
-        let (lo, hi) = span(samples.iter().flat_map(|s| [s.position_m[0], s.position_m[1]]));
+        let (lo, hi) = span(
+            samples
+                .iter()
+                .flat_map(|s| [s.position_m[0], s.position_m[1]]),
+        );
         let mut chart = ChartBuilder::on(&upper)
             .margin(12)
             .x_label_area_size(30)

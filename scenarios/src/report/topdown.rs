@@ -16,7 +16,12 @@ fn footprint(shape: &Shape) -> Vec<(f64, f64)> {
     let corners = |hx: f64, hy: f64| -> Vec<(f64, f64)> {
         [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy)]
             .iter()
-            .map(|&(x, y)| (c[0] + r[0][0] * x + r[0][1] * y, c[1] + r[1][0] * x + r[1][1] * y))
+            .map(|&(x, y)| {
+                (
+                    c[0] + r[0][0] * x + r[0][1] * y,
+                    c[1] + r[1][0] * x + r[1][1] * y,
+                )
+            })
             .collect()
     };
     let circle = |radius: f64| -> Vec<(f64, f64)> {
@@ -71,8 +76,11 @@ pub fn write_topdown(
         path: path.display().to_string(),
         message: e.to_string(),
     };
-    let obstacles: Vec<Vec<(f64, f64)>> =
-        scene.obstacles.iter().map(|o| footprint(&o.shape)).collect();
+    let obstacles: Vec<Vec<(f64, f64)>> = scene
+        .obstacles
+        .iter()
+        .map(|o| footprint(&o.shape))
+        .collect();
     let pits: Vec<Vec<(f64, f64)>> = scene
         .pits
         .iter()
@@ -126,7 +134,10 @@ pub fn write_topdown(
         }
         for poly in &pits {
             chart
-                .draw_series(std::iter::once(Polygon::new(poly.clone(), BLACK.mix(0.25).filled())))
+                .draw_series(std::iter::once(Polygon::new(
+                    poly.clone(),
+                    BLACK.mix(0.25).filled(),
+                )))
                 .map_err(|e| err(&e))?;
         }
         for poly in &obstacles {
@@ -144,14 +155,22 @@ pub fn write_topdown(
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLUE));
         if let Some(p) = landing_point {
             chart
-                .draw_series(std::iter::once(Circle::new((p[0], p[1]), 8, GREEN.stroke_width(3))))
+                .draw_series(std::iter::once(Circle::new(
+                    (p[0], p[1]),
+                    8,
+                    GREEN.stroke_width(3),
+                )))
                 .map_err(|e| err(&e))?
                 .label("chosen landing point")
                 .legend(|(x, y)| Circle::new((x + 9, y), 5, GREEN.stroke_width(2)));
         }
         if let Some(t) = touchdown {
             chart
-                .draw_series(std::iter::once(Cross::new((t[0], t[1]), 9, BLACK.stroke_width(3))))
+                .draw_series(std::iter::once(Cross::new(
+                    (t[0], t[1]),
+                    9,
+                    BLACK.stroke_width(3),
+                )))
                 .map_err(|e| err(&e))?
                 .label("touchdown")
                 .legend(|(x, y)| Cross::new((x + 9, y), 5, BLACK.stroke_width(2)));

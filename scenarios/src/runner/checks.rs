@@ -22,9 +22,17 @@ pub struct Observed<'a> {
     pub samples: &'a [TrajectorySample],
     /// The hover steps' windows.
     pub hover_windows: &'a [HoverWindow],
+    /// Every event's text.
+    pub events: &'a [String],
 }
 
-fn check(name: &str, passed: bool, value: Option<f64>, limit: Option<f64>, detail: String) -> CheckResult {
+fn check(
+    name: &str,
+    passed: bool,
+    value: Option<f64>,
+    limit: Option<f64>,
+    detail: String,
+) -> CheckResult {
     CheckResult {
         name: name.to_string(),
         passed,
@@ -74,7 +82,10 @@ pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
         seen.outcome != Outcome::Timeout && seen.sim_time_s <= expect.time_limit_s,
         Some(seen.sim_time_s),
         Some(expect.time_limit_s),
-        format!("flew {:.1} s of at most {:.1} s", seen.sim_time_s, expect.time_limit_s),
+        format!(
+            "flew {:.1} s of at most {:.1} s",
+            seen.sim_time_s, expect.time_limit_s
+        ),
     ));
     if expect.no_crash {
         out.push(check(
@@ -85,15 +96,8 @@ pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
             if seen.crashed { "crashed" } else { "no crash" }.to_string(),
         ));
     }
-    let needs_touchdown = |name: &str| {
-        check(
-            name,
-            false,
-            None,
-            None,
-            "no touchdown happened".to_string(),
-        )
-    };
+    let needs_touchdown =
+        |name: &str| check(name, false, None, None, "no touchdown happened".to_string());
     if let Some(limit) = expect.max_touchdown_vertical_speed_mps {
         out.push(match seen.touchdown {
             Some(t) => check(
@@ -149,7 +153,11 @@ pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
             expect.hover_horizontal_rms_max_m,
             0usize,
         ),
-        ("hover_altitude_rms_max_m", expect.hover_altitude_rms_max_m, 1),
+        (
+            "hover_altitude_rms_max_m",
+            expect.hover_altitude_rms_max_m,
+            1,
+        ),
     ] {
         if let Some(limit) = limit {
             out.push(match rms {
@@ -163,7 +171,13 @@ pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
                         format!("RMS error {value:.3} m over the hover steps"),
                     )
                 }
-                None => check(name, false, None, Some(limit), "no hover step flown".to_string()),
+                None => check(
+                    name,
+                    false,
+                    None,
+                    Some(limit),
+                    "no hover step flown".to_string(),
+                ),
             });
         }
     }
@@ -184,6 +198,19 @@ pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
             }
             None => needs_touchdown("min_obstacle_clearance_m"),
         });
+    }
+    for text in &expect.events_include {
+        let found = seen.events.iter().find(|e| e.contains(text.as_str()));
+        out.push(check(
+            "events_include",
+            found.is_some(),
+            None,
+            None,
+            match found {
+                Some(e) => format!("{text:?} seen: {e}"),
+                None => format!("no event mentions {text:?}"),
+            },
+        ));
     }
     if expect.touchdown_not_on_obstacle {
         if let Some(t) = seen.touchdown {
@@ -218,7 +245,12 @@ mod tests {
 
     #[test]
     fn hover_rms_uses_only_samples_in_windows() {
-        let samples = vec![at(0.0, 9.0, 9.0), at(1.0, 0.3, 2.0), at(2.0, -0.3, 2.0), at(3.0, 9.0, 0.0)];
+        let samples = vec![
+            at(0.0, 9.0, 9.0),
+            at(1.0, 0.3, 2.0),
+            at(2.0, -0.3, 2.0),
+            at(3.0, 9.0, 0.0),
+        ];
         let w = [HoverWindow {
             start_s: 1.0,
             end_s: 3.0,
@@ -242,6 +274,7 @@ mod tests {
             disarm_delay_s: None,
             samples: &[],
             hover_windows: &[],
+            events: &[],
         };
         let checks = evaluate(&expect, &seen);
         let c = checks

@@ -138,8 +138,7 @@ impl MissionScript {
 
     /// Feeds one message received from the vehicle.
     pub fn on_message(&mut self, msg: &MavMessage, now_s: f64) {
-        if let (Phase::AwaitAck { command, .. }, MavMessage::COMMAND_ACK(ack)) = (self.phase, msg)
-        {
+        if let (Phase::AwaitAck { command, .. }, MavMessage::COMMAND_ACK(ack)) = (self.phase, msg) {
             if ack.command == command {
                 let started = self.step_started_s.unwrap_or(now_s);
                 let retryable = matches!(self.steps[self.index], MissionStep::Arm { .. })
@@ -159,8 +158,10 @@ impl MissionScript {
     }
 
     fn fail(&mut self, now_s: f64, reason: String) {
-        self.log
-            .push((now_s, format!("mission step {} failed: {reason}", self.index + 1)));
+        self.log.push((
+            now_s,
+            format!("mission step {} failed: {reason}", self.index + 1),
+        ));
         self.state = MissionState::Failed { reason };
     }
 
@@ -201,8 +202,11 @@ impl MissionScript {
     }
 
     fn goto(&mut self, position_m: [f64; 3]) {
-        self.outbox
-            .push(commands::position_target(self.target_system, position_m, None));
+        self.outbox.push(commands::position_target(
+            self.target_system,
+            position_m,
+            None,
+        ));
     }
 
     /// Advances the script at simulated time `v.time_s` given the vehicle's reported state.

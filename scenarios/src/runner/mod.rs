@@ -15,21 +15,21 @@ pub mod mission;
 pub mod trajectory;
 pub mod vehicle;
 
+use crate::companion::{Companion, KeyFrame};
 use crate::format::schema::Outcome;
 use crate::format::Scenario;
 use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
+use crate::link::COMPANION_COMPONENT_ID;
 use crate::link::{
     LinkError, Sender, GCS_COMPONENT_ID, GCS_SYSTEM_ID, VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID,
 };
-use crate::companion::{Companion, KeyFrame};
-use crate::link::COMPANION_COMPONENT_ID;
 use crate::report::{Event, RunResult, TouchdownReport};
 use autopilot_shim::endpoint::VehicleEndpoint;
 use autopilot_shim::mavlink::streams::GeoOrigin;
 use autopilot_shim::Autopilot;
-use sim::kinect::{Kinect, RendererChoice};
 use mavlink::dialects::ardupilotmega::{MavMessage, MavModeFlag};
 use mission::{MissionScript, MissionState, VehicleView};
+use sim::kinect::{Kinect, RendererChoice};
 use sim::plant::Plant;
 use std::path::PathBuf;
 use trajectory::{TrajectorySample, SAMPLE_HZ};
@@ -162,7 +162,11 @@ impl Clients {
         let status = autopilot.status();
         self.view.time_s = now;
         let home_z = status.home.map_or(0.0, |h| h.z);
-        self.view.position_m = [status.position.x, status.position.y, status.position.z - home_z];
+        self.view.position_m = [
+            status.position.x,
+            status.position.y,
+            status.position.z - home_z,
+        ];
         self.view.speed_mps = status.velocity.length();
         self.view.landed = status.landed_state == autopilot_shim::LandedState::OnGround;
         self.mission.update(&self.view);
@@ -186,7 +190,9 @@ impl Clients {
             .map(|c| c.companion.take_outbox())
             .unwrap_or_default();
         for msg in companion_out {
-            let Some(c) = self.companion.as_mut() else { break };
+            let Some(c) = self.companion.as_mut() else {
+                break;
+            };
             let (header, decoded) = c.sender.transfer(&msg, stamp, self.tlog.as_mut())?;
             for reply in self.endpoint.handle(autopilot, &header, &decoded) {
                 self.deliver(&reply, stamp, now)?;
@@ -205,7 +211,9 @@ impl Clients {
         let (_, decoded) = self.vehicle.transfer(msg, stamp, self.tlog.as_mut())?;
         match &decoded {
             MavMessage::HEARTBEAT(hb) => {
-                self.view.armed = hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+                self.view.armed = hb
+                    .base_mode
+                    .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
                 self.view.mode = hb.custom_mode;
                 self.view.heartbeat_seen = true;
             }
@@ -246,7 +254,7 @@ impl Runner {
                 let start = file.vehicle.start_position_m;
                 let companion = Companion::new(
                     cfg.clone(),
-                    camera_cfg.mount.clone(),
+                    camera_cfg.mount,
                     VEHICLE_SYSTEM_ID,
                     [start[0], start[1]],
                 )
@@ -334,13 +342,15 @@ impl Runner {
         if self.ended.is_some() {
             return Ok(());
         }
-        if self.sim.plant().tick() % STEPS_PER_SAMPLE == 0 {
+        if self.sim.plant().tick().is_multiple_of(STEPS_PER_SAMPLE) {
             self.record();
         }
         if let Some(c) = self.clients.companion.as_mut() {
             let tick = self.sim.plant().tick();
-            let period_ticks = (c.camera.period_s() * f64::from(PHYSICS_HZ)).round().max(1.0) as u64;
-            if tick % period_ticks == 0 {
+            let period_ticks = (c.camera.period_s() * f64::from(PHYSICS_HZ))
+                .round()
+                .max(1.0) as u64;
+            if tick.is_multiple_of(period_ticks) {
                 let truth = self.sim.plant().truth();
                 c.camera
                     .capture(truth.position_m, truth.attitude, self.sim.time_s());
@@ -364,7 +374,10 @@ impl Runner {
                 State::Done => {
                     let landed = self.flight_touchdown().is_some();
                     return Some(if landed {
-                        (Outcome::Landed, "the companion landed the vehicle".to_string())
+                        (
+                            Outcome::Landed,
+                            "the companion landed the vehicle".to_string(),
+                        )
                     } else {
                         (Outcome::Completed, "the companion finished".to_string())
                     });
@@ -455,6 +468,25 @@ impl Runner {
         });
         let sim_time_s = self.sim.time_s();
         let crash = self.sim.plant().crash().map(|c| describe_crash(c, &scene));
+        let key_frames = match self.clients.companion.as_ref() {
+            Some(c) => {
+                for d in c.companion.decisions() {
+                    let frame = d
+                        .frame_index
+                        .map_or(String::new(), |i| format!(" [frame {i}]"));
+                    self.clients.events.push(Event {
+                        time_s: d.time_s,
+                        text: format!("companion → {}: {}{frame}", d.state, d.reason),
+                    });
+                }
+                c.companion.key_frames().to_vec()
+            }
+            None => Vec::new(),
+        };
+        self.clients
+            .events
+            .sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        let event_texts: Vec<String> = self.clients.events.iter().map(|e| e.text.clone()).collect();
         let checks = checks::evaluate(
             &self.expect,
             &checks::Observed {
@@ -465,6 +497,7 @@ impl Runner {
                 disarm_delay_s,
                 samples: &self.samples,
                 hover_windows: self.clients.mission.hover_windows(),
+                events: &event_texts,
             },
         );
         if let Some(log) = self.clients.tlog.take() {
@@ -478,22 +511,6 @@ impl Runner {
             .companion
             .as_ref()
             .and_then(|c| c.companion.chosen_landing_point());
-        let key_frames = match self.clients.companion.as_ref() {
-            Some(c) => {
-                for d in c.companion.decisions() {
-                    let frame = d.frame_index.map_or(String::new(), |i| format!(" [frame {i}]"));
-                    self.clients.events.push(Event {
-                        time_s: d.time_s,
-                        text: format!("companion → {}: {}{frame}", d.state, d.reason),
-                    });
-                }
-                c.companion.key_frames().to_vec()
-            }
-            None => Vec::new(),
-        };
-        self.clients
-            .events
-            .sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         let result = RunResult {
             scenario: self.name.clone(),
             seed: self.seed,
@@ -512,8 +529,7 @@ impl Runner {
                 f64::INFINITY
             },
             trajectory_sha256: trajectory::trajectory_sha256(&self.samples),
-            mavlink_packets: self.clients.gcs.packets_sent()
-                + self.clients.vehicle.packets_sent(),
+            mavlink_packets: self.clients.gcs.packets_sent() + self.clients.vehicle.packets_sent(),
             events: std::mem::take(&mut self.clients.events),
             landsim_version: env!("CARGO_PKG_VERSION").to_string(),
         };
@@ -543,28 +559,40 @@ pub fn surface_name(scene: &sim::scene::Scene, id: u16) -> String {
 }
 
 /// Horizontal distance from `point` to the nearest obstacle or drop-off wall: the shortest
-/// hit of horizontal rays in 72 directions at several heights above the terrain (probe range
-/// 5 m), or `None` when nothing is within range.
+/// hit of horizontal rays in 72 directions at several heights above the terrain under the
+/// point (probe range 5 m), or `None` when nothing is within range. A touchdown on the lower
+/// floor of a drop-off is measured to the drop-off's walls; from the upper floor, to its edge.
 pub fn obstacle_clearance(plant: &Plant, point: [f64; 3]) -> Option<f64> {
     use sim::scene::object_id;
-    let ground = plant.scene().terrain_height_at(point[0], point[1]);
+    let scene = plant.scene();
+    let ground = scene.terrain_height_at(point[0], point[1]);
     let mut best: Option<f64> = None;
+    let mut keep = |d: f64| best = Some(best.map_or(d, |b: f64| b.min(d)));
     for height in [0.02, 0.1, 0.3, 0.6, 1.0, 1.5] {
         let origin = glam::DVec3::new(point[0], point[1], ground + height);
         for k in 0..72 {
             let a = f64::from(k) * std::f64::consts::TAU / 72.0;
             let dir = glam::DVec3::new(a.cos(), a.sin(), 0.0);
             if let Some((d, id)) = plant.ray_cast(origin, dir, 5.0) {
-                if id != object_id::GROUND && id != object_id::NONE {
-                    best = Some(best.map_or(d, |b: f64| b.min(d)));
+                if object_id::obstacle_index(id).is_some() {
+                    keep(d);
                 }
             }
         }
-        // Looking down from just above: a drop-off right under the point counts as 0.
-        if let Some((_, id)) = plant.ray_cast(origin, glam::DVec3::NEG_Z, height + 0.05) {
-            if id == object_id::DROP_OFF {
-                best = Some(0.0);
-            }
+    }
+    // Drop-offs: the distance to the edge of the footprint, from either side of it.
+    for pit in &scene.pits {
+        let (s, c) = pit.yaw_deg.to_radians().sin_cos();
+        let (dx, dy) = (point[0] - pit.center_m[0], point[1] - pit.center_m[1]);
+        let (lx, ly) = ((c * dx + s * dy).abs(), (-s * dx + c * dy).abs());
+        let (hx, hy) = (0.5 * pit.size_m[0], 0.5 * pit.size_m[1]);
+        let d = if lx <= hx && ly <= hy {
+            (hx - lx).min(hy - ly)
+        } else {
+            ((lx - hx).max(0.0).powi(2) + (ly - hy).max(0.0).powi(2)).sqrt()
+        };
+        if d <= 5.0 {
+            keep(d);
         }
     }
     best

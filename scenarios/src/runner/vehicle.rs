@@ -61,8 +61,10 @@ impl VehicleSim {
             .map_err(|e| RunError::Plant(e.to_string()))?;
         let sensors = SensorSuite::new(&file.sensors.flight_config(), seed)
             .map_err(|e| RunError::Sensors(e.to_string()))?;
-        let autopilot = Autopilot::new(scenario.params.clone())
+        let mut autopilot = Autopilot::new(scenario.params.clone())
             .map_err(|e| RunError::Autopilot(e.to_string()))?;
+        // The airframe has no compass: align the autopilot's heading with the start pose.
+        autopilot.set_heading(file.vehicle.start_yaw_deg.to_radians());
         Ok(VehicleSim {
             plant,
             sensors,
@@ -88,7 +90,7 @@ impl VehicleSim {
 
     /// Whether the next [`VehicleSim::step`] runs the control loop.
     pub fn is_control_tick(&self) -> bool {
-        self.plant.tick() % STEPS_PER_CONTROL == 0
+        self.plant.tick().is_multiple_of(STEPS_PER_CONTROL)
     }
 
     /// Advances one physics step. On control ticks it first calls `clients` with the
