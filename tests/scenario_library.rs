@@ -5,8 +5,8 @@
 use std::path::Path;
 use std::process::Command;
 
-/// The library scenes this test flies. `sloped_ground` (the thesis's known limit) and
-/// `sunlit_patches` are flown by `landsim suite` but not held to pass here yet; see README.
+/// Every companion scene of the library (the scripted `land_10m` and `hover_gusts` have
+/// their own tests).
 const SCENES: &[&str] = &[
     "ground_only",
     "desk_edge",
@@ -21,6 +21,8 @@ const SCENES: &[&str] = &[
     "dropped_frames",
     "battery_low_search",
     "no_safe_zone",
+    "sloped_ground",
+    "sunlit_patches",
 ];
 
 #[test]

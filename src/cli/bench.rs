@@ -24,6 +24,9 @@ pub struct BenchArgs {
     /// Scenario flown by the closed-loop figures.
     #[arg(long, default_value = "scenarios/scenes/land_10m.toml")]
     pub scenario: PathBuf,
+    /// Scenario flown by the closed loop with the camera and the companion.
+    #[arg(long, default_value = "scenarios/scenes/desk_edge.toml")]
+    pub camera_scenario: PathBuf,
     /// Depth renderer for the camera figures: gpu, cpu or auto.
     #[arg(long, default_value = "auto")]
     pub renderer: String,
@@ -218,7 +221,12 @@ fn detector_fps(method: detector::Method) -> anyhow::Result<f64> {
     let n = 50;
     let start = Instant::now();
     for _ in 0..n {
-        det.detect_with_attitude(&view, attitude);
+        // Only the attitude-aided method takes the attitude; the others search for it.
+        if method == detector::Method::LzAttitude {
+            det.detect_with_attitude(&view, attitude);
+        } else {
+            det.detect(&view);
+        }
     }
     Ok(n as f64 / start.elapsed().as_secs_f64())
 }
@@ -303,6 +311,38 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
             "CPU reference renderer with the full error model",
         ));
     }
+    let camera_scenario = load_scenario(&args.camera_scenario)?;
+    let options = RunOptions {
+        renderer: args
+            .renderer
+            .parse()
+            .map_err(|e: sim::kinect::KinectError| super::bad_input(format!("--renderer: {e}")))?,
+        ..RunOptions::default()
+    };
+    let rtf = measure(r.min(2), || {
+        Ok(runner::run(&camera_scenario, &options)?
+            .result
+            .real_time_factor)
+    })?;
+    figures.push(figure(
+        "closed loop with camera and detector",
+        rtf,
+        "× real time",
+        Some(5.0),
+        true,
+        format!(
+            "{}: 30 Hz depth frames, error model, companion + detector, MAVLink",
+            camera_scenario.name
+        ),
+    ));
+    figures.push(figure(
+        "peak memory of the process",
+        peak_memory_mb(),
+        "MB",
+        Some(300.0),
+        false,
+        "VmHWM after the runs above (one scenario at a time)",
+    ));
     for (method, target) in [
         (detector::Method::A2, 500.0),
         (detector::Method::Lz, 60.0),
@@ -324,6 +364,19 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
         repeats: r,
         figures,
     })
+}
+
+/// Peak resident memory of this process so far, MB (Linux `VmHWM`; NaN elsewhere).
+fn peak_memory_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
 fn load_scenario(path: &Path) -> anyhow::Result<Scenario> {
