@@ -87,7 +87,7 @@ fn obstacle_with_negative_size_is_located() {
     let (code, err) = run_scenario(dir.path(), &text);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("world.obstacles[0].size_m"), "{err}");
-    assert!(err.contains("bad.toml:6:1"), "{err}");
+    assert!(err.contains("bad.toml:7:1"), "{err}");
 }
 
 #[test]

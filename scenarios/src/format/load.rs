@@ -94,14 +94,22 @@ pub fn parse(path: &Path, source: &str) -> Result<Scenario, ScenarioError> {
 
 fn parse_error(path: &Path, source: &str, e: &toml::de::Error) -> ScenarioError {
     let at = e.span().map(|s| line_col(source, s.start));
-    // The key written at the error's span, if the span starts on one, names the field.
+    // The field: the key written at the error's span when the span starts on one, else the
+    // key of the `key = value` line the span falls in (a wrong value's error points at it).
     let field = e.span().and_then(|s| {
         let text = source.get(s.start..)?;
         let key: String = text
             .chars()
             .take_while(|c| c.is_ascii_alphanumeric() || *c == '_' || *c == '-')
             .collect();
-        (!key.is_empty()).then_some(key)
+        if !key.is_empty() && !key.chars().all(|c| c.is_ascii_digit()) {
+            return Some(key);
+        }
+        let line_start = source.get(..s.start)?.rfind('\n').map_or(0, |i| i + 1);
+        let before = source.get(line_start..s.start)?;
+        let (k, _) = before.split_once('=')?;
+        let k = k.trim();
+        (!k.is_empty()).then(|| k.to_string())
     });
     ScenarioError {
         path: path.to_path_buf(),
