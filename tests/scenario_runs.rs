@@ -51,7 +51,7 @@ fn land_10m_touches_down_gently_and_disarms() {
     let disarm = check(&r, "disarmed_within_s");
     assert!(disarm["passed"].as_bool().unwrap());
     assert!(disarm["value"].as_f64().unwrap() <= 3.0);
-    for file in ["trajectory.csv", "flight.png"] {
+    for file in ["trajectory.csv", "flight.png", "topdown.png"] {
         assert!(dir.path().join(file).is_file(), "{file} written");
     }
 }

@@ -11,7 +11,8 @@ use std::path::PathBuf;
 pub struct RunArgs {
     /// The scenario file (TOML).
     pub scenario: PathBuf,
-    /// Output folder for result.json, trajectory.csv, flight.png (default: out/NAME).
+    /// Output folder for result.json, trajectory.csv, flight.png, topdown.png and the
+    /// companion's decision frames (default: out/NAME).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Seed for every noise stream (default: the scenario's `seed`).
@@ -45,11 +46,19 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
     };
     let output = runner::run(&scenario, &options)
         .with_context(|| format!("running {}", args.scenario.display()))?;
-    let files = scenarios::report::write_run(&out, &output.result, &output.samples)?;
+    scenarios::suite::write_artifacts(&out, &scenario.file.world.scene(), &output)
+        .map_err(|e| anyhow::anyhow!("writing the outputs into {}: {e}", out.display()))?;
     print_summary(&output.result);
-    println!("wrote {}", files.result.display());
-    println!("      {}", files.trajectory.display());
-    println!("      {}", files.plot.display());
+    println!("wrote {}", out.join("result.json").display());
+    for name in ["trajectory.csv", "flight.png", "topdown.png"] {
+        println!("      {}", out.join(name).display());
+    }
+    if !output.key_frames.is_empty() {
+        println!(
+            "      {} decision frames (depth + detector mask PNGs)",
+            output.key_frames.len()
+        );
+    }
     if let Some(t) = &options.tlog {
         println!("      {}", t.display());
     }
