@@ -17,10 +17,11 @@ use crate::format::schema::Outcome;
 use crate::format::Scenario;
 use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
 use crate::link::{VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID};
-use crate::report::{Event, RunResult, TouchdownReport};
+use crate::report::{Event, RunResult};
 use crate::runner::trajectory::{self, TrajectorySample, SAMPLE_HZ};
 use crate::runner::{
-    attitude_deg, describe_crash, surface_name, RunError, VehicleSim, AIRBORNE_HEIGHT_M, PHYSICS_HZ,
+    attitude_deg, describe_crash, flight_touchdown, touchdown_report, RunError, VehicleSim,
+    PHYSICS_HZ,
 };
 use autopilot_shim::endpoint::VehicleEndpoint;
 use autopilot_shim::mavlink::streams::GeoOrigin;
@@ -263,16 +264,8 @@ pub fn serve(
     }
     let scene = sim.plant().scene().clone();
     let crash = sim.plant().crash().map(|c| describe_crash(c, &scene));
-    let touchdown = flight_touchdown(&sim, &samples).map(|t| TouchdownReport {
-        time_s: t.time_s,
-        position_m: t.position_m,
-        vertical_speed_mps: t.vertical_speed_mps,
-        horizontal_speed_mps: t.horizontal_speed_mps,
-        tilt_deg: t.tilt_deg,
-        on_obstacle: t.on_obstacle,
-        surface: surface_name(&scene, t.object),
-        clearance_m: crate::runner::obstacle_clearance(sim.plant(), t.position_m),
-    });
+    let touchdown =
+        flight_touchdown(sim.plant(), &samples).map(|t| touchdown_report(sim.plant(), t));
     let (outcome, detail) = if let Some(c) = &crash {
         (Outcome::Crashed, c.clone())
     } else if touchdown.is_some() && !sim.autopilot().armed() {
@@ -307,22 +300,4 @@ pub fn serve(
         landsim_version: env!("CARGO_PKG_VERSION").to_string(),
     };
     Ok(ServeOutput { result, samples })
-}
-
-/// The first gear contact after the vehicle was last above [`AIRBORNE_HEIGHT_M`] (the
-/// runner's rule).
-fn flight_touchdown<'a>(
-    sim: &'a VehicleSim,
-    samples: &[TrajectorySample],
-) -> Option<&'a sim::plant::Touchdown> {
-    let start_z = samples.first().map_or(0.0, |s| s.position_m[2]);
-    let last_airborne = samples
-        .iter()
-        .rev()
-        .find(|s| s.position_m[2] > start_z + AIRBORNE_HEIGHT_M)?
-        .time_s;
-    sim.plant()
-        .touchdowns()
-        .iter()
-        .find(|t| t.time_s >= last_airborne)
 }

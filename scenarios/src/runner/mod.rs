@@ -414,22 +414,8 @@ impl Runner {
         None
     }
 
-    /// The touchdown that ended the flight: the first gear contact after the vehicle was last
-    /// more than [`AIRBORNE_HEIGHT_M`] above its start height (so a bounce after touchdown does
-    /// not replace the touchdown itself).
     fn flight_touchdown(&self) -> Option<&sim::plant::Touchdown> {
-        let start_z = self.samples.first().map_or(0.0, |s| s.position_m[2]);
-        let last_airborne = self
-            .samples
-            .iter()
-            .rev()
-            .find(|s| s.position_m[2] > start_z + AIRBORNE_HEIGHT_M)?
-            .time_s;
-        self.sim
-            .plant()
-            .touchdowns()
-            .iter()
-            .find(|t| t.time_s >= last_airborne)
+        flight_touchdown(self.sim.plant(), &self.samples)
     }
 
     /// Runs until the end condition, then evaluates the checks.
@@ -450,16 +436,9 @@ impl Runner {
             .clone()
             .unwrap_or((Outcome::Timeout, "stopped".to_string()));
         let scene = self.sim.plant().scene().clone();
-        let touchdown = self.flight_touchdown().map(|t| TouchdownReport {
-            time_s: t.time_s,
-            position_m: t.position_m,
-            vertical_speed_mps: t.vertical_speed_mps,
-            horizontal_speed_mps: t.horizontal_speed_mps,
-            tilt_deg: t.tilt_deg,
-            on_obstacle: t.on_obstacle,
-            surface: surface_name(&scene, t.object),
-            clearance_m: obstacle_clearance(self.sim.plant(), t.position_m),
-        });
+        let touchdown = self
+            .flight_touchdown()
+            .map(|t| touchdown_report(self.sim.plant(), t));
         let disarm_delay_s = touchdown.as_ref().and_then(|t| {
             self.samples
                 .iter()
@@ -538,6 +517,39 @@ impl Runner {
             samples: self.samples,
             key_frames,
         })
+    }
+}
+
+/// The touchdown that ended the flight: the first gear contact after the vehicle was last
+/// more than [`AIRBORNE_HEIGHT_M`] above its start height in `samples` (so a bounce after
+/// touchdown does not replace the touchdown itself).
+pub fn flight_touchdown<'a>(
+    plant: &'a Plant,
+    samples: &[TrajectorySample],
+) -> Option<&'a sim::plant::Touchdown> {
+    let start_z = samples.first().map_or(0.0, |s| s.position_m[2]);
+    let last_airborne = samples
+        .iter()
+        .rev()
+        .find(|s| s.position_m[2] > start_z + AIRBORNE_HEIGHT_M)?
+        .time_s;
+    plant
+        .touchdowns()
+        .iter()
+        .find(|t| t.time_s >= last_airborne)
+}
+
+/// The report of touchdown `t`: what it touched, by name, and its clearance.
+pub fn touchdown_report(plant: &Plant, t: &sim::plant::Touchdown) -> TouchdownReport {
+    TouchdownReport {
+        time_s: t.time_s,
+        position_m: t.position_m,
+        vertical_speed_mps: t.vertical_speed_mps,
+        horizontal_speed_mps: t.horizontal_speed_mps,
+        tilt_deg: t.tilt_deg,
+        on_obstacle: t.on_obstacle,
+        surface: surface_name(plant.scene(), t.object),
+        clearance_m: obstacle_clearance(plant, t.position_m),
     }
 }
 
