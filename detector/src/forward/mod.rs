@@ -1,0 +1,366 @@
+//! Forward-view ground model for A2 and A3 (thesis chapter 3 with a sensor looking ahead
+//! rather than down).
+//!
+//! In a forward or oblique view the envelope E(r) (the row maximum, eq. 3.3) is the floor
+//! only on some rows: rows above the floor's far edge see walls and furniture, rows where a
+//! shiny floor returns no readings or furniture hides it carry an object's depth, rows whose
+//! floor lies beyond the range cap carry whatever is nearer, and the far floor is noisy. The
+//! thesis's exclusion rules assume one monotone run with a few plateaus; on real rooms they
+//! often keep the wrong run. This module keeps the envelope, the roll search and the per-row
+//! band, and changes three things:
+//!
+//! 1. **The curve family.** For a floor at height h below a camera pitched down by θ,
+//!    1/z = (sin θ + (v − c_y) cos θ / f_y) / h: the inverse envelope is a *line* in the
+//!    (rotated) row index, w(r) = a + b·r, b > 0 (depth grows toward the top) — the curve
+//!    the thesis's double exponential approximates. The slope b = cos θ/(h·f_y) is limited to
+//!    floors between [`ForwardConfig::min_height_m`] and [`ForwardConfig::max_height_m`]
+//!    below a camera pitched at most [`ForwardConfig::max_pitch_down_deg`]; walls facing the
+//!    camera and ceilings have b < 0 and are never chosen.
+//! 2. **The fit** ([`search`]): lines through pairs of envelope rows (the envelope ignores
+//!    each row's farthest [`ForwardConfig::drop_fraction`] of readings), scored by the
+//!    readings of every row inside the band T of the line minus those beyond it (the floor
+//!    is the farthest surface of its rows), then refined by least squares on the readings
+//!    inside the band ([`refine`]).
+//! 3. **The roll search** (A3): every roll in ±[`ForwardConfig::max_roll_deg`] (the
+//!    thesis's limit for a forward view is 10°) in steps of [`ForwardConfig::roll_step_deg`]
+//!    gets its own envelope and line, and the roll whose line explains the most readings
+//!    wins — the score of eq. 3.2 (row histogram peaks) prefers any large surface of constant
+//!    depth, which in a forward view is as often a wall as the floor. The refinement then
+//!    makes the roll continuous.
+//!
+//! The band is the crate's T(z) = max(T₀, k·z²) (the Kinect's σ_z grows as z²), which is a
+//! constant width in inverse depth beyond 2 m. The A2 bias rescale, bands, classification
+//! and verdict then run unchanged.
+
+pub mod profile;
+pub mod refine;
+pub mod search;
+
+use crate::a2::CurveStage;
+use crate::classify::{self, Counts};
+use crate::config::DetectorConfig;
+use crate::frame::DepthFrame;
+use crate::result::DetectionResult;
+use crate::rotate::RowMap;
+use crate::verdict::{Components, Reason, Verdict};
+use crate::Method;
+use profile::RowProfile;
+use refine::InversePlane;
+use search::{LineSearch, Scoring, SlopeRange};
+
+/// Parameters of the forward-view model.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ForwardConfig {
+    /// Lowest camera height above the floor the slope search admits, m.
+    pub min_height_m: f64,
+    /// Highest camera height above the floor the slope search admits, m.
+    pub max_height_m: f64,
+    /// Steepest downward pitch the slope search admits, degrees. A forward view: near 90°
+    /// the floor's inverse depth is flat in the rows, like a wall's, and the two cannot be
+    /// told apart by slope (use [`crate::Method::Lz`] for a down-facing camera).
+    pub max_pitch_down_deg: f64,
+    /// Largest roll A3 searches, degrees (either sign).
+    pub max_roll_deg: f64,
+    /// Step of the A3 roll search, degrees.
+    pub roll_step_deg: f64,
+    /// Envelope rows sampled for the two-row line hypotheses.
+    pub candidate_rows: usize,
+    /// Weight of a reading beyond the line against a reading on it.
+    pub beyond_weight: f64,
+    /// Fraction of each row's farthest readings ignored by the envelope (at least two):
+    /// real frames carry isolated readings beyond the floor (reflections, mixed pixels at
+    /// depth edges), which the plain row maximum follows.
+    pub drop_fraction: f64,
+    /// Column stride of the readings the search scores with (1 = every pixel).
+    pub search_stride: usize,
+    /// Least-squares refinement rounds on the readings inside the band (0 = none).
+    pub refine_rounds: usize,
+}
+
+impl Default for ForwardConfig {
+    fn default() -> Self {
+        Self {
+            min_height_m: 0.2,
+            max_height_m: 3.0,
+            max_pitch_down_deg: 60.0,
+            max_roll_deg: 10.0,
+            roll_step_deg: 1.0,
+            candidate_rows: 60,
+            beyond_weight: 1.0,
+            drop_fraction: 0.03,
+            search_stride: 2,
+            refine_rounds: 3,
+        }
+    }
+}
+
+/// The fitted inverse-depth line w(r) = a + b·r (1/mm, r in rotated rows).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct InverseLine {
+    /// Intercept, 1/mm.
+    pub a: f64,
+    /// Slope, 1/mm per row.
+    pub b: f64,
+}
+
+impl InverseLine {
+    /// Expected depth at row `r`, mm (NaN above the horizon).
+    pub fn depth(&self, r: f64) -> f64 {
+        let w = self.a + self.b * r;
+        if w > 0.0 {
+            1.0 / w
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// The same ground as w = α·x + β·y + γ, for rows of `map` (row angle θ, offset ρ₀ =
+    /// `map.rho(c_x, c_y)`): α = −b·sin θ, β = b·cos θ, γ = a + b·ρ₀ (unflipped maps).
+    pub fn to_plane(&self, map: &RowMap, cx: f64, cy: f64) -> InversePlane {
+        let (s, c) = map.theta().sin_cos();
+        InversePlane {
+            alpha: -self.b * s,
+            beta: self.b * c,
+            gamma: self.a + self.b * map.rho(cx, cy),
+        }
+    }
+
+    /// The line of `plane` in rows of the map that makes it constant along rows.
+    pub fn from_plane(
+        plane: &InversePlane,
+        w: usize,
+        h: usize,
+        cx: f64,
+        cy: f64,
+    ) -> (Self, RowMap) {
+        let (theta, b) = plane.angle_and_slope();
+        let map = RowMap::new(theta, false, w, h, cx, cy);
+        let line = Self {
+            a: plane.gamma - b * map.rho(cx, cy),
+            b,
+        };
+        (line, map)
+    }
+}
+
+/// Buffers and settings of the forward-view detector; reused frame to frame.
+#[derive(Debug, Clone, Default)]
+pub struct ForwardDetector {
+    /// Model parameters.
+    pub forward: ForwardConfig,
+    stage: CurveStage,
+    components: Components,
+    profile: RowProfile,
+    search: LineSearch,
+    env: Vec<u16>,
+    count: Vec<u32>,
+    filtered: Vec<f64>,
+    /// The line of the last frame, in rows of its roll, if one was found.
+    pub line: Option<InverseLine>,
+    /// The ground of the last frame as w = α·x + β·y + γ, if one was found.
+    pub plane: Option<InversePlane>,
+}
+
+impl ForwardDetector {
+    /// A detector with `forward` parameters.
+    pub fn new(forward: ForwardConfig) -> Self {
+        Self {
+            forward,
+            ..Self::default()
+        }
+    }
+
+    /// The slopes a floor within the configured heights and pitches makes, for focal
+    /// length `fy` (pixels): b = cos θ/(h·f_y).
+    pub fn slope_range(&self, fy: f64) -> SlopeRange {
+        let f = &self.forward;
+        SlopeRange {
+            min: f.max_pitch_down_deg.to_radians().cos().max(0.0) / (f.max_height_m * 1000.0 * fy),
+            max: 1.0 / (f.min_height_m * 1000.0 * fy),
+        }
+    }
+
+    /// Runs A2 (`roll` false) or A3 (`roll` true) with the forward-view model on `frame`,
+    /// using `cfg` for thresholds and verdict limits.
+    pub fn detect(
+        &mut self,
+        frame: &DepthFrame<'_>,
+        cfg: &DetectorConfig,
+        roll: bool,
+    ) -> DetectionResult {
+        let (w, h) = (frame.width(), frame.height());
+        let k = *frame.intrinsics();
+        let mut r = DetectionResult::empty(if roll { Method::A3 } else { Method::A2 });
+        r.width = w;
+        r.height = h;
+        r.mask.resize(w * h, crate::mask::UNKNOWN);
+        self.line = None;
+        self.plane = None;
+
+        // Search: the best line at every roll, the roll whose line scores best.
+        let slopes = self.slope_range(k.fy);
+        let sc = Scoring {
+            threshold: cfg.threshold,
+            max_mm: cfg.max_depth_mm,
+            beyond_weight: self.forward.beyond_weight,
+        };
+        let max = if roll {
+            self.forward.max_roll_deg.abs()
+        } else {
+            0.0
+        };
+        let mut best: Option<(f64, InverseLine, RowMap)> = None;
+        for deg in crate::roll::angles(-max, max, self.forward.roll_step_deg) {
+            let map = RowMap::new(deg.to_radians(), false, w, h, k.cx, k.cy);
+            self.profile
+                .load(frame, &map, cfg.max_depth_mm, self.forward.search_stride);
+            self.envelope(cfg);
+            let found = self.search.best(
+                &self.filtered,
+                &self.profile,
+                &sc,
+                slopes,
+                self.forward.candidate_rows,
+            );
+            if let Some((line, s)) = found {
+                if best.as_ref().is_none_or(|(bs, _, _)| s > *bs) {
+                    best = Some((s, line, map));
+                }
+            }
+        }
+
+        // Refinement on the readings in the band; the roll becomes continuous.
+        let found = best.map(|(_, line, map)| {
+            let start = line.to_plane(&map, k.cx, k.cy);
+            let refined = refine::refine(
+                frame,
+                start,
+                &sc,
+                roll,
+                self.forward.search_stride,
+                self.forward.refine_rounds,
+            )
+            .filter(|p| {
+                let (theta, b) = p.angle_and_slope();
+                slopes.contains(b)
+                    && theta.to_degrees().abs()
+                        <= self.forward.max_roll_deg.abs() + self.forward.roll_step_deg
+            });
+            match refined {
+                Some(p) => {
+                    let (l, m) = InverseLine::from_plane(&p, w, h, k.cx, k.cy);
+                    (l, m, p)
+                }
+                None => (line, map, start),
+            }
+        });
+
+        let map = found.as_ref().map_or(RowMap::identity(w, h), |f| f.1);
+        r.roll_deg = map.theta().to_degrees();
+        let rows = map.rows();
+        // Sizes the stage's buffers for these rows.
+        self.stage.envelope(frame, &map, cfg);
+        let counts = match found {
+            Some((line, _, plane)) => {
+                self.line = Some(line);
+                self.plane = Some(plane);
+                r.plane = plane.camera_plane(k.fx, k.fy);
+                // The thesis's confidence signal: RMS of the envelope about the curve, over
+                // the rows whose envelope lies inside the band.
+                self.profile.load(frame, &map, cfg.max_depth_mm, 1);
+                self.envelope(cfg);
+                let mut se = 0.0;
+                let mut n = 0usize;
+                for i in 0..rows {
+                    let e = self.filtered[i];
+                    let c = line.depth(i as f64);
+                    let in_range = c.is_finite() && c <= f64::from(cfg.max_depth_mm);
+                    self.stage.expected[i] = if in_range { c } else { f64::NAN };
+                    if in_range && (e - c).abs() < cfg.threshold.at(c) {
+                        se += (e - c) * (e - c);
+                        n += 1;
+                    }
+                }
+                r.fit_rms_mm = Some(if n > 0 {
+                    (se / n as f64).sqrt()
+                } else {
+                    f64::NAN
+                });
+                let f = self.stage.bias_factor(frame, &map, cfg);
+                for e in self.stage.expected[..rows].iter_mut() {
+                    *e *= f;
+                }
+                self.stage.bands(rows, cfg);
+                Some(classify::classify(
+                    frame,
+                    &map,
+                    &self.stage.lo,
+                    &self.stage.hi,
+                    cfg.max_depth_mm,
+                    &mut r.mask,
+                ))
+            }
+            None => None,
+        };
+        let classified = counts.is_some();
+        let counts = counts.unwrap_or_else(|| Counts {
+            valid: classify::all_unknown(frame, cfg.max_depth_mm, &mut r.mask),
+            obstacle: 0,
+        });
+        let total = (w * h).max(1) as f64;
+        r.valid_fraction = counts.valid as f64 / total;
+        r.obstacle_fraction = if counts.valid > 0 {
+            counts.obstacle as f64 / counts.valid as f64
+        } else {
+            0.0
+        };
+        if classified {
+            let min = cfg.min_obstacle_m;
+            self.components.label(frame, &r.mask, 0.5 * min * min);
+            r.obstacles = self.components.count;
+            r.largest_obstacle_m2 = self.components.largest_m2;
+        }
+        let (verdict, reason) =
+            if r.valid_fraction < cfg.min_valid_fraction || counts.valid < cfg.min_valid_pixels {
+                (Verdict::Unknown, Reason::TooFewReadings)
+            } else if !classified {
+                (Verdict::Unknown, Reason::FitFailed)
+            } else if r
+                .fit_rms_mm
+                .is_some_and(|e| e.is_nan() || e > cfg.max_fit_rms_mm)
+            {
+                (Verdict::Unknown, Reason::FitUntrusted)
+            } else if r.obstacles > 0 {
+                (Verdict::Unsafe, Reason::Obstacle)
+            } else {
+                (Verdict::Safe, Reason::Clear)
+            };
+        r.verdict = verdict;
+        r.reason = reason;
+        r
+    }
+
+    /// The median-filtered envelope of the loaded profile: per row the reading below which
+    /// all but the farthest [`ForwardConfig::drop_fraction`] (at least two) lie.
+    fn envelope(&mut self, cfg: &DetectorConfig) {
+        let rows = self.profile.rows();
+        self.env.resize(rows, 0);
+        self.count.resize(rows, 0);
+        self.filtered.resize(rows, f64::NAN);
+        for i in 0..rows {
+            let n = self.profile.count(i);
+            self.count[i] = n;
+            let drop = ((f64::from(n) * self.forward.drop_fraction) as u32).max(2);
+            self.env[i] = self.profile.envelope(i, drop);
+        }
+        let max_count = self.count.iter().copied().max().unwrap_or(0);
+        let min_count = (max_count / 50).max(2).min(max_count.max(1));
+        crate::envelope::median_filter(
+            &self.env,
+            &self.count,
+            min_count,
+            cfg.median_window,
+            &mut self.filtered[..rows],
+        );
+    }
+}
