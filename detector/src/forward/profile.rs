@@ -1,0 +1,150 @@
+//! Row profiles of inverse depth: for every row of a (rotated) image, the cumulative
+//! histogram of its readings' inverse depth w = 1/D.
+//!
+//! Why inverse depth: a plane's w is linear in the row coordinate (see [`super`]), and the
+//! Kinect's depth noise, which grows as D² (disparity is quantised), is a constant width in
+//! w. With the cumulative counts, the number of a row's readings inside any band, or beyond
+//! (farther than) any depth, is two lookups — what the line search scores thousands of
+//! hypotheses with.
+
+use crate::frame::DepthFrame;
+use crate::rotate::RowMap;
+
+/// Width of one inverse-depth bin, 1/mm (1e-6/mm: 4 mm at 2 m, 25 mm at 5 m, a third of
+/// the ground threshold there).
+pub const BIN_W: f64 = 1e-6;
+/// Nearest depth the profile holds, mm; nearer readings go to the last bin.
+pub const MIN_DEPTH_MM: f64 = 300.0;
+
+/// Cumulative inverse-depth histograms of every row of a [`RowMap`]; buffers are reused.
+#[derive(Debug, Default, Clone)]
+pub struct RowProfile {
+    rows: usize,
+    bins: usize,
+    w0: f64,
+    /// `cum[r·(bins+1) + i]`: readings of row r in bins below i (farther than bin i).
+    cum: Vec<u32>,
+    lut: Vec<u16>,
+    lut_max: u16,
+}
+
+impl RowProfile {
+    /// Number of rows held.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Loads every valid reading (0 < D ≤ `max_mm`) of `frame`, every `stride`-th column of
+    /// every image row, into the rows of `map`.
+    pub fn load(&mut self, frame: &DepthFrame<'_>, map: &RowMap, max_mm: u16, stride: usize) {
+        let max_mm = max_mm.max(1);
+        self.w0 = 1.0 / f64::from(max_mm);
+        let w_top = 1.0 / MIN_DEPTH_MM.min(f64::from(max_mm));
+        self.bins = (((w_top - self.w0) / BIN_W).ceil() as usize).max(1);
+        if self.lut_max != max_mm || self.lut.len() != usize::from(max_mm) + 1 {
+            self.lut_max = max_mm;
+            let lut: Vec<u16> = (0..=max_mm)
+                .map(|d| self.bin_of_depth(f64::from(d.max(1))))
+                .collect();
+            self.lut = lut;
+        }
+        self.rows = map.rows();
+        let stride_cells = self.bins + 1;
+        self.cum.clear();
+        self.cum.resize(self.rows * stride_cells, 0);
+        let last = self.rows - 1;
+        let stride = stride.max(1);
+        for v in 0..frame.height() {
+            let (start, step) = map.fixed_point_row(v);
+            let mut acc = start;
+            let st = step * stride as i64;
+            for &d in frame.row(v).iter().step_by(stride) {
+                let r = ((acc.max(0) >> 16) as usize).min(last);
+                acc += st;
+                if d != 0 && d <= max_mm {
+                    let b = usize::from(self.lut[usize::from(d)]);
+                    self.cum[r * stride_cells + b + 1] += 1;
+                }
+            }
+        }
+        for row in self.cum.chunks_exact_mut(stride_cells) {
+            let mut acc = 0u32;
+            for c in row.iter_mut() {
+                acc += *c;
+                *c = acc;
+            }
+        }
+    }
+
+    fn bin_of_depth(&self, d: f64) -> u16 {
+        let w = 1.0 / d;
+        (((w - self.w0) / BIN_W).max(0.0) as usize).min(self.bins - 1) as u16
+    }
+
+    /// The bin boundary index at inverse depth `w` (0 at 1/max, `bins` at 1/min).
+    fn edge(&self, w: f64) -> usize {
+        let x = (w - self.w0) / BIN_W;
+        if x <= 0.0 {
+            0
+        } else {
+            (x.round() as usize).min(self.bins)
+        }
+    }
+
+    fn row_slice(&self, r: usize) -> &[u32] {
+        let n = self.bins + 1;
+        &self.cum[r * n..(r + 1) * n]
+    }
+
+    /// Readings in row `r`.
+    pub fn count(&self, r: usize) -> u32 {
+        self.row_slice(r)[self.bins]
+    }
+
+    /// Readings of row `r` with inverse depth in (`w_lo`, `w_hi`) and readings farther
+    /// than the band (w ≤ `w_lo`), to the resolution of [`BIN_W`].
+    pub fn band(&self, r: usize, w_lo: f64, w_hi: f64) -> (u32, u32) {
+        let s = self.row_slice(r);
+        let (lo, hi) = (self.edge(w_lo), self.edge(w_hi));
+        let beyond = s[lo];
+        (s[hi.max(lo)] - beyond, beyond)
+    }
+
+    /// The depth (mm, bin centre) below which all but the farthest `drop` readings of row
+    /// `r` lie — the envelope that ignores `drop` far outliers; 0 when the row holds no
+    /// more than `drop` readings.
+    pub fn envelope(&self, r: usize, drop: u32) -> u16 {
+        let s = self.row_slice(r);
+        if s[self.bins] <= drop {
+            return 0;
+        }
+        // The first boundary i with more than `drop` readings below it: bin i − 1 holds
+        // the envelope reading.
+        let i = s.partition_point(|&c| c <= drop);
+        let b = i.saturating_sub(1);
+        let w = self.w0 + (b as f64 + 0.5) * BIN_W;
+        (1.0 / w).round().clamp(1.0, 65535.0) as u16
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frame::Intrinsics;
+
+    #[test]
+    fn band_and_envelope_count_the_readings_of_a_row() {
+        // One row: 1000 mm ×3, 2000 mm ×2, 4000 mm ×1.
+        let data = [1000u16, 1000, 1000, 2000, 2000, 4000, 0, 6000];
+        let f = DepthFrame::new(&data, 8, 1, Intrinsics::kinect_scaled(8, 1)).unwrap();
+        let mut p = RowProfile::default();
+        p.load(&f, &RowMap::identity(8, 1), 5000, 1);
+        assert_eq!(p.count(0), 6, "0 and readings beyond the cap are not held");
+        let (inside, beyond) = p.band(0, 1.0 / 2100.0, 1.0 / 1900.0);
+        assert_eq!((inside, beyond), (2, 1));
+        // Envelope: with no reading dropped the farthest (4000), with one dropped 2000.
+        assert!((f64::from(p.envelope(0, 0)) - 4000.0).abs() < 4000.0 * 4000.0 * BIN_W);
+        assert!((f64::from(p.envelope(0, 1)) - 2000.0).abs() < 2000.0 * 2000.0 * BIN_W);
+        assert_eq!(p.envelope(0, 6), 0);
+    }
+}

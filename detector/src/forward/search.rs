@@ -1,0 +1,126 @@
+//! The line search: the inverse-depth line w(r) = a + b·r of the ground, from hypotheses
+//! through pairs of envelope rows, scored by the readings the line explains.
+//!
+//! Score of a line = readings within the ground band T of it − `beyond_weight` × readings
+//! farther than the band, summed over all rows. The floor is the farthest surface of every
+//! row it appears in (a reading beyond it would be below the floor), so an object's plane —
+//! a desk top, a stair tread, a table — has the floor's own readings beyond it and loses;
+//! rows where the floor lies beyond the range cap are simply neither for nor against. Walls
+//! and ceilings have the wrong slope sign and furniture fronts the wrong slope size: the
+//! slope is limited to the range a floor within the configured heights and pitches makes.
+//! Counting readings rather than rows is what keeps a partly hidden floor: a row where the
+//! floor shows between chair legs still gives it a few hundred readings, while a line
+//! through the envelope of wall and furniture rows collects only what lies at that depth.
+
+use super::profile::RowProfile;
+use super::InverseLine;
+use crate::config::Threshold;
+
+/// The slopes a floor can have, 1/mm per row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlopeRange {
+    /// Smallest slope (highest camera, steepest pitch admitted).
+    pub min: f64,
+    /// Largest slope (lowest camera, level view).
+    pub max: f64,
+}
+
+impl SlopeRange {
+    /// Whether `b` is admitted.
+    pub fn contains(&self, b: f64) -> bool {
+        b >= self.min && b <= self.max
+    }
+}
+
+/// The band of the ground around expected depth `c` (mm) in inverse depth: (1/(c+T),
+/// 1/(c−T)), the upper edge infinite when T ≥ c.
+pub fn band(th: &Threshold, c: f64) -> (f64, f64) {
+    let t = th.at(c);
+    let hi = if c > t { 1.0 / (c - t) } else { f64::INFINITY };
+    (1.0 / (c + t), hi)
+}
+
+/// What a ground hypothesis is scored with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scoring {
+    /// The ground band T(z).
+    pub threshold: Threshold,
+    /// The range cap, mm: readings beyond it are no readings.
+    pub max_mm: u16,
+    /// Weight of a reading beyond the band against a reading inside it.
+    pub beyond_weight: f64,
+}
+
+impl Scoring {
+    /// Whether ground at inverse depth `w` (1/mm) lies in range: below the horizon and
+    /// nearer than the cap (no reading can be ground that lies beyond it).
+    pub fn in_range(&self, w: f64) -> bool {
+        w * f64::from(self.max_mm.max(1)) > 1.0
+    }
+}
+
+/// Support of `line` over the rows of `profile` (see the module doc); rows where the line
+/// lies above the horizon or beyond the cap count neither way.
+pub fn score(line: &InverseLine, profile: &RowProfile, sc: &Scoring) -> f64 {
+    let mut s = 0.0;
+    for r in 0..profile.rows() {
+        let w = line.a + line.b * r as f64;
+        if !sc.in_range(w) {
+            continue;
+        }
+        let (lo, hi) = band(&sc.threshold, 1.0 / w);
+        let (inside, beyond) = profile.band(r, lo, hi);
+        s += f64::from(inside) - sc.beyond_weight * f64::from(beyond);
+    }
+    s
+}
+
+/// Buffers of the search; reused.
+#[derive(Debug, Default, Clone)]
+pub struct LineSearch {
+    cand: Vec<usize>,
+}
+
+impl LineSearch {
+    /// The best line through two of `candidates` evenly spaced valid rows of `env` (depth per
+    /// row, mm; NaN or ≤ 0 = no envelope), with its [`score`]; `None` when fewer than two
+    /// valid rows or no pair has an admitted slope.
+    pub fn best(
+        &mut self,
+        env: &[f64],
+        profile: &RowProfile,
+        sc: &Scoring,
+        slopes: SlopeRange,
+        candidates: usize,
+    ) -> Option<(InverseLine, f64)> {
+        self.cand.clear();
+        let valid = env.iter().filter(|e| e.is_finite() && **e > 0.0).count();
+        let step = (valid / candidates.max(2)).max(1);
+        self.cand.extend(
+            env.iter()
+                .enumerate()
+                .filter(|(_, e)| e.is_finite() && **e > 0.0)
+                .map(|(i, _)| i)
+                .step_by(step),
+        );
+        let mut best: Option<(InverseLine, f64)> = None;
+        for (ia, &ra) in self.cand.iter().enumerate() {
+            for &rb in &self.cand[ia + 1..] {
+                let (wa, wb) = (1.0 / env[ra], 1.0 / env[rb]);
+                let b = (wb - wa) / (rb as f64 - ra as f64);
+                if !slopes.contains(b) {
+                    continue;
+                }
+                let line = InverseLine {
+                    a: wa - b * ra as f64,
+                    b,
+                };
+                let s = score(&line, profile, sc);
+                if best.is_none_or(|(_, bs)| s > bs) {
+                    best = Some((line, s));
+                }
+            }
+        }
+        best
+    }
+}
