@@ -61,7 +61,8 @@ pub struct ForwardConfig {
     pub max_pitch_down_deg: f64,
     /// Largest roll A3 searches, degrees (either sign).
     pub max_roll_deg: f64,
-    /// Step of the A3 roll search, degrees.
+    /// Step of the A3 roll search, degrees (the best is then looked at half a step either
+    /// side, and the refinement makes it continuous).
     pub roll_step_deg: f64,
     /// Envelope rows sampled for the two-row line hypotheses.
     pub candidate_rows: usize,
@@ -84,8 +85,8 @@ impl Default for ForwardConfig {
             max_height_m: 3.0,
             max_pitch_down_deg: 60.0,
             max_roll_deg: 10.0,
-            roll_step_deg: 1.0,
-            candidate_rows: 60,
+            roll_step_deg: 2.0,
+            candidate_rows: 40,
             beyond_weight: 1.0,
             drop_fraction: 0.03,
             search_stride: 2,
@@ -210,21 +211,15 @@ impl ForwardDetector {
             0.0
         };
         let mut best: Option<(f64, InverseLine, RowMap)> = None;
-        for deg in crate::roll::angles(-max, max, self.forward.roll_step_deg) {
-            let map = RowMap::new(deg.to_radians(), false, w, h, k.cx, k.cy);
-            self.profile
-                .load(frame, &map, cfg.max_depth_mm, self.forward.search_stride);
-            self.envelope(cfg);
-            let found = self.search.best(
-                &self.filtered,
-                &self.profile,
-                &sc,
-                slopes,
-                self.forward.candidate_rows,
-            );
-            if let Some((line, s)) = found {
-                if best.as_ref().is_none_or(|(bs, _, _)| s > *bs) {
-                    best = Some((s, line, map));
+        let step = self.forward.roll_step_deg;
+        for deg in crate::roll::angles(-max, max, step) {
+            self.try_roll(frame, cfg, &sc, slopes, deg, &mut best);
+        }
+        // Halfway to the neighbours of the best roll (a second, finer look).
+        if let Some(centre) = best.as_ref().map(|b| b.2.theta().to_degrees()) {
+            for deg in [centre - 0.5 * step, centre + 0.5 * step] {
+                if roll && deg.abs() <= max {
+                    self.try_roll(frame, cfg, &sc, slopes, deg, &mut best);
                 }
             }
         }
@@ -340,6 +335,37 @@ impl ForwardDetector {
         r
     }
 
+    /// The best line at roll `deg` (degrees); replaces `best` (score, line, rows) when it
+    /// scores higher.
+    fn try_roll(
+        &mut self,
+        frame: &DepthFrame<'_>,
+        cfg: &DetectorConfig,
+        sc: &Scoring,
+        slopes: SlopeRange,
+        deg: f64,
+        best: &mut Option<(f64, InverseLine, RowMap)>,
+    ) {
+        let (w, h) = (frame.width(), frame.height());
+        let k = frame.intrinsics();
+        let map = RowMap::new(deg.to_radians(), false, w, h, k.cx, k.cy);
+        self.profile
+            .load(frame, &map, cfg.max_depth_mm, self.forward.search_stride);
+        self.envelope(cfg);
+        let found = self.search.best(
+            &self.filtered,
+            &self.profile,
+            sc,
+            slopes,
+            self.forward.candidate_rows,
+        );
+        if let Some((line, s)) = found {
+            if best.as_ref().is_none_or(|(bs, _, _)| s > *bs) {
+                *best = Some((s, line, map));
+            }
+        }
+    }
+
     /// The median-filtered envelope of the loaded profile: per row the reading below which
     /// all but the farthest [`ForwardConfig::drop_fraction`] (at least two) lie.
     fn envelope(&mut self, cfg: &DetectorConfig) {
@@ -364,3 +390,6 @@ impl ForwardDetector {
         );
     }
 }
+
+#[cfg(test)]
+mod tests;
