@@ -55,12 +55,11 @@ fn a3_meets_the_targets_on_the_real_frames() {
         a3.negatives_met, 1,
         "the desk-top negative must not come out safe"
     );
-    // The targets (mean floor IoU >= 0.6, every frame >= 0.3) are NOT met yet:
-    // `landsim eval --check` (ci/realdata.sh) fails on them, loudly. This test guards the
-    // level reached so far (A3 mean 0.42, see detector/REALDATA.md) against regressions.
+    // The targets, as written: mean floor IoU >= 0.6, no frame below 0.3 (the
+    // negative is checked above and again by `misses`).
     let misses = Targets::default().misses(&a3);
-    eprintln!("targets missed: {misses:?}");
-    assert!(a3.mean_floor_iou >= 0.40, "A3 regressed: {a3:?}");
+    assert!(misses.is_empty(), "A3 misses the targets: {misses:?} ({a3:?})");
+    assert!(a3.mean_floor_iou >= 0.6 && a3.min_floor_iou >= 0.3, "{a3:?}");
     let copyroom = rows
         .iter()
         .find(|r| r.method == EvalMethod::A3 && r.frame == "copyroom_bins")
