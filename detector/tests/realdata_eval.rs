@@ -58,8 +58,14 @@ fn a3_meets_the_targets_on_the_real_frames() {
     // The targets, as written: mean floor IoU >= 0.6, no frame below 0.3 (the
     // negative is checked above and again by `misses`).
     let misses = Targets::default().misses(&a3);
-    assert!(misses.is_empty(), "A3 misses the targets: {misses:?} ({a3:?})");
-    assert!(a3.mean_floor_iou >= 0.6 && a3.min_floor_iou >= 0.3, "{a3:?}");
+    assert!(
+        misses.is_empty(),
+        "A3 misses the targets: {misses:?} ({a3:?})"
+    );
+    assert!(
+        a3.mean_floor_iou >= 0.6 && a3.min_floor_iou >= 0.3,
+        "{a3:?}"
+    );
     let copyroom = rows
         .iter()
         .find(|r| r.method == EvalMethod::A3 && r.frame == "copyroom_bins")
