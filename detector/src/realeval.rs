@@ -115,6 +115,10 @@ pub struct FrameMetrics {
     pub fit_rms_mm: Option<f64>,
     /// Roll found, degrees.
     pub roll_deg: f64,
+    /// Distance from the camera to the fitted ground plane, m (the camera height when the
+    /// plane is the floor); `None` for methods that fit no plane (the forward model and
+    /// RANSAC do).
+    pub ground_distance_m: Option<f64>,
     /// Verdict.
     pub verdict: Verdict,
     /// For a frame without a mask: whether the verdict is allowed by its `expect` note.
@@ -253,6 +257,7 @@ impl Evaluator {
             valid_fraction: result.valid_fraction,
             fit_rms_mm: result.fit_rms_mm,
             roll_deg: result.roll_deg,
+            ground_distance_m: result.plane.map(|p| p[3]),
             verdict: result.verdict,
             expect_met,
             time_ms,

@@ -78,8 +78,18 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
     }
     let mut rows = Vec::new();
     println!(
-        "{:<20} {:<10} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6} {:>8} {:>8}",
-        "frame", "method", "IoU", "recall", "obs.pr", "valid", "rms mm", "roll", "verdict", "ms"
+        "{:<20} {:<10} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6} {:>6} {:>8} {:>8}",
+        "frame",
+        "method",
+        "IoU",
+        "recall",
+        "obs.pr",
+        "valid",
+        "rms mm",
+        "roll",
+        "h m",
+        "verdict",
+        "ms"
     );
     for m in &methods {
         if *m == EvalMethod::A1 && cal.is_none() {
@@ -95,7 +105,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
                 None => "",
             };
             println!(
-                "{:<20} {:<10} {:>6} {:>7} {:>7} {:>6.3} {:>8} {:>6.1} {:>8} {:>8.1}{note}",
+                "{:<20} {:<10} {:>6} {:>7} {:>7} {:>6.3} {:>8} {:>6.1} {:>6} {:>8} {:>8.1}{note}",
                 met.frame,
                 m.name(),
                 fmt_opt(met.floor_iou, 3),
@@ -104,6 +114,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
                 met.valid_fraction,
                 fmt_opt(met.fit_rms_mm, 1),
                 met.roll_deg,
+                fmt_opt(met.ground_distance_m, 2),
                 verdict,
                 met.time_ms
             );
