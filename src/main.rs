@@ -29,6 +29,10 @@ enum Command {
     Bench(cli::bench::BenchArgs),
     /// Run every scenario of a folder (× seeds) in parallel and summarise.
     Suite(cli::suite::SuiteArgs),
+    /// Export labelled depth frames from dataset scenes or flown scenarios.
+    Dataset(cli::dataset::DatasetArgs),
+    /// Sweep detector thresholds over a labelled dataset, or a parameter over landings.
+    Sweep(cli::sweep::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -52,6 +56,8 @@ fn main() -> ExitCode {
         Command::Serve(args) => cli::serve::run(args),
         Command::Bench(args) => cli::bench::run(args),
         Command::Suite(args) => cli::suite::run(args),
+        Command::Dataset(args) => cli::dataset::run(args),
+        Command::Sweep(args) => cli::sweep::run(args),
     };
     match result {
         Ok(v) => v.exit_code(),

@@ -8,9 +8,11 @@
 #![warn(missing_docs)]
 
 pub mod companion;
+pub mod dataset;
 pub mod format;
 pub mod link;
 pub mod report;
 pub mod runner;
 pub mod serve;
 pub mod suite;
+pub mod sweep;

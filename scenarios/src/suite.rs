@@ -108,7 +108,19 @@ pub fn run_job(job: &Job, out: &Path, renderer: sim::kinect::RendererChoice) -> 
             return failed_entry(name.clone(), None, out.join(&name), e.to_string());
         }
     };
-    let seed = scenario.file.seed + job.seed_index;
+    run_loaded(&scenario, job.seed_index, out, renderer).0
+}
+
+/// Runs a scenario that is already loaded (and possibly edited, e.g. by a parameter sweep)
+/// with seed index `seed_index`, as [`run_job`] does, and also hands back its result.
+pub fn run_loaded(
+    scenario: &format::Scenario,
+    seed_index: u64,
+    out: &Path,
+    renderer: sim::kinect::RendererChoice,
+) -> (Entry, Option<RunResult>) {
+    let scenario = scenario.clone();
+    let seed = scenario.file.seed + seed_index;
     let dir = out.join(format!("{}-seed{seed}", scenario.name));
     let options = RunOptions {
         seed: Some(seed),
@@ -120,14 +132,20 @@ pub fn run_job(job: &Job, out: &Path, renderer: sim::kinect::RendererChoice) -> 
     }));
     let output = match outcome {
         Ok(Ok(o)) => o,
-        Ok(Err(e)) => return failed_entry(scenario.name, Some(seed), dir, e.to_string()),
+        Ok(Err(e)) => {
+            return (
+                failed_entry(scenario.name, Some(seed), dir, e.to_string()),
+                None,
+            )
+        }
         Err(panic) => {
             let msg = panic
                 .downcast_ref::<String>()
                 .cloned()
                 .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_else(|| "unknown panic".to_string());
-            return failed_entry(scenario.name, Some(seed), dir, format!("panicked: {msg}"));
+            let why = format!("panicked: {msg}");
+            return (failed_entry(scenario.name, Some(seed), dir, why), None);
         }
     };
     let mut failure = failed_checks(&output.result);
@@ -135,7 +153,7 @@ pub fn run_job(job: &Job, out: &Path, renderer: sim::kinect::RendererChoice) -> 
         failure = Some(format!("writing artifacts: {e}"));
     }
     let r = &output.result;
-    Entry {
+    let entry = Entry {
         scenario: r.scenario.clone(),
         seed: Some(seed),
         passed: r.passed && failure.is_none(),
@@ -147,7 +165,8 @@ pub fn run_job(job: &Job, out: &Path, renderer: sim::kinect::RendererChoice) -> 
         wall_time_s: r.wall_time_s,
         failure,
         artifacts: dir,
-    }
+    };
+    (entry, Some(output.result))
 }
 
 fn failed_checks(r: &RunResult) -> Option<String> {

@@ -2,12 +2,14 @@
 //! share: 0 all checks passed, 1 a check failed, 2 bad input or usage.
 
 pub mod bench;
+pub mod dataset;
 pub mod detect;
 pub mod eval;
 pub mod render;
 pub mod run;
 pub mod serve;
 pub mod suite;
+pub mod sweep;
 
 use std::fmt;
 use std::process::ExitCode;

@@ -106,6 +106,35 @@ pub struct Meta {
     /// What a frame without a mask is judged by.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub expect: Option<Expect>,
+    /// Where and how the frame was captured, for frames the simulator wrote.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub capture: Option<Capture>,
+}
+
+/// The capture record of a simulated frame (`landsim dataset`): the exact pose, the attitude
+/// and what makes the frame reproducible.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Capture {
+    /// Name of the scene or scenario the frame comes from.
+    pub scene: String,
+    /// Seed of the depth camera's noise streams.
+    pub seed: u64,
+    /// Simulated time of the shutter, seconds.
+    pub time_s: f64,
+    /// Camera optical centre in the world (ENU), metres.
+    pub camera_position_m: [f64; 3],
+    /// Rotation optical → world as a unit quaternion [w, x, y, z].
+    pub camera_orientation_wxyz: [f64; 4],
+    /// Camera roll about its optical axis, degrees (image rotated clockwise positive).
+    pub camera_roll_deg: f64,
+    /// Camera pitch below the horizon, degrees (90 = looking straight down).
+    pub camera_pitch_down_deg: f64,
+    /// Vehicle attitude [roll, pitch, yaw] at the shutter, degrees, for a camera carried by
+    /// the simulated quadcopter: roll right side down and pitch nose up positive (what
+    /// `lz-attitude` takes), yaw counter-clockwise from world east.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_attitude_rpy_deg: Option<[f64; 3]>,
 }
 
 impl Meta {
@@ -125,6 +154,7 @@ impl Meta {
             valid_fraction: None,
             floor_mask: None,
             expect: None,
+            capture: None,
         }
     }
 
@@ -163,6 +193,18 @@ impl Meta {
         for (field, v) in notes {
             if v.is_some_and(|x| !x.is_finite()) {
                 return Err(invalid(field, "must be a finite number"));
+            }
+        }
+        if let Some(c) = &self.capture {
+            let finite = c.time_s.is_finite()
+                && c.camera_roll_deg.is_finite()
+                && c.camera_pitch_down_deg.is_finite()
+                && c.camera_position_m.iter().all(|x| x.is_finite())
+                && c.camera_orientation_wxyz.iter().all(|x| x.is_finite())
+                && c.vehicle_attitude_rpy_deg
+                    .is_none_or(|a| a.iter().all(|x| x.is_finite()));
+            if !finite {
+                return Err(invalid("capture", "every number must be finite"));
             }
         }
         if let Some(Expect::Rule { not, .. }) = &self.expect {

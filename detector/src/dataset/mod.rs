@@ -35,7 +35,7 @@ mod read;
 mod write;
 
 pub use error::DatasetError;
-pub use meta::{DepthUnits, Expect, Meta};
+pub use meta::{Capture, DepthUnits, Expect, Meta};
 pub use read::{list_frames, read_frame};
 pub use write::write_frame;
 
