@@ -102,13 +102,12 @@ fn bench_error_model(c: &mut Criterion) {
         baseline_m: cfg.baseline_m,
         frame_index: 0,
     };
-    let mut mask = Vec::new();
+    let mut scratch = sim::kinect::error_model::FrameScratch::default();
     let mut out = vec![0u16; render.z_m.len()];
     c.bench_function("kinect_error_model_only_640x480", |b| {
         b.iter(|| {
             ctx.frame_index += 1;
-            applier.shadow_mask(&render, &ctx, &mut mask);
-            applier.apply(&render, &ctx, &mask, &mut out);
+            applier.apply(&render, &ctx, &mut scratch, &mut out);
             std::hint::black_box(out[0]);
         })
     });

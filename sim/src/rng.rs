@@ -59,10 +59,22 @@ pub fn mix64(mut z: u64) -> u64 {
 /// Counter-based hash of four words, e.g. (seed, stream, frame index, pixel index).
 #[inline]
 pub fn hash4(a: u64, b: u64, c: u64, d: u64) -> u64 {
-    let mut h = mix64(a ^ 0x9e37_79b9_7f4a_7c15);
-    h = mix64(h ^ b.wrapping_mul(0xd6e8_feb8_6659_fd93));
-    h = mix64(h ^ c.wrapping_mul(0xa076_1d64_78bd_642f));
-    mix64(h ^ d.wrapping_mul(0xe703_7ed1_a0b4_28db))
+    hash4_last(hash3_prefix(a, b, c), d)
+}
+
+/// The part of [`hash4`] that depends only on its first three words: hoist it out of a loop
+/// over the fourth (e.g. the pixels of one frame) and finish with [`hash4_last`].
+#[inline]
+pub fn hash3_prefix(a: u64, b: u64, c: u64) -> u64 {
+    let h = mix64(a ^ 0x9e37_79b9_7f4a_7c15);
+    let h = mix64(h ^ b.wrapping_mul(0xd6e8_feb8_6659_fd93));
+    mix64(h ^ c.wrapping_mul(0xa076_1d64_78bd_642f))
+}
+
+/// [`hash4`]`(a, b, c, d)` from `prefix` = [`hash3_prefix`]`(a, b, c)`.
+#[inline]
+pub fn hash4_last(prefix: u64, d: u64) -> u64 {
+    mix64(prefix ^ d.wrapping_mul(0xe703_7ed1_a0b4_28db))
 }
 
 /// Uniform number in [0, 1) from a 64-bit hash (53 significant bits).

@@ -188,6 +188,50 @@ fn stale_frames_repeat_previous_data() {
 }
 
 #[test]
+fn frames_read_after_skipping_are_bit_identical_to_reading_every_frame() {
+    // Full error model plus drops, stale repeats and latency: the lazy render at delivery
+    // must give exactly the pixels an every-frame reader gets for the same frame.
+    let make = || {
+        let mut c = KinectConfig {
+            width: 64,
+            height: 48,
+            fx: 58.0,
+            fy: 58.0,
+            ..KinectConfig::default()
+        };
+        c.faults.enabled = true;
+        c.faults.drop_probability = 0.1;
+        c.faults.stale_probability = 0.2;
+        c.faults.latency_s = 0.04;
+        cpu(&cluttered(), &c, 11)
+    };
+    let (mut every, mut some) = (make(), make());
+    let mut compared = 0;
+    for i in 0..120 {
+        let t = i as f64 / 30.0;
+        let pos = DVec3::new(0.01 * i as f64, 0.0, 1.5 + 0.01 * i as f64);
+        let q = att(3.0 * (0.1 * i as f64).sin(), 2.0, 0.0);
+        every.capture(pos, q, t);
+        some.capture(pos, q, t);
+        let a = every.poll(t).cloned();
+        if (i / 10) % 2 == 0 {
+            assert_eq!(some.skip_due(t), a.is_some(), "frame {i}: same deliveries");
+            continue;
+        }
+        let b = some.poll(t).cloned();
+        assert_eq!(a.is_some(), b.is_some(), "frame {i}");
+        if let (Some(a), Some(b)) = (a, b) {
+            assert_eq!(a.frame_index, b.frame_index);
+            assert_eq!(a.stale, b.stale);
+            assert_eq!(a.depth_mm, b.depth_mm, "frame {}", a.frame_index);
+            assert_eq!(every.labels(), some.labels());
+            compared += 1;
+        }
+    }
+    assert!(compared > 30, "{compared}");
+}
+
+#[test]
 fn bundle_round_trips_through_png_and_json() {
     let mut k = cpu(&cluttered(), &KinectConfig::default(), 3);
     let (frame, labels) = k.capture_now(DVec3::new(0.0, 0.0, 2.0), att(2.0, 3.0, 4.0), 1.5);

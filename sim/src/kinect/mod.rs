@@ -127,18 +127,28 @@ enum Backend {
     Gpu(Box<GpuRenderer>),
 }
 
-/// One frame's buffers (depth + labels), recycled through a pool.
+/// One frame's buffers (depth + labels).
 struct Slot {
     frame: DepthFrame,
     labels: Vec<u16>,
 }
 
-impl Slot {
-    fn copy_from(&mut self, other: &Slot) {
-        self.frame.copy_from(&other.frame);
-        self.labels.clear();
-        self.labels.extend_from_slice(&other.labels);
-    }
+/// What a shutter recorded: all a later render needs to produce the frame bit-identically
+/// (the render depends only on the pose, the error model only on the pose and the index).
+#[derive(Debug, Clone, Copy)]
+struct Shot {
+    vehicle_position_m: DVec3,
+    vehicle_attitude: DQuat,
+    time_s: f64,
+    index: u64,
+}
+
+/// A frame on its way to the reader.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    shot: Shot,
+    delivered_s: f64,
+    stale: bool,
 }
 
 static FALLBACK_SAID: AtomicBool = AtomicBool::new(false);
@@ -151,17 +161,20 @@ pub struct Kinect {
     backend: Backend,
     renderer_name: String,
     render: RenderOutput,
-    shadow_mask: Vec<u8>,
+    error_scratch: error_model::FrameScratch,
     errors: ErrorApplier,
     faults: FaultProcess,
     frame_counter: u64,
-    /// The most recent rendered frame (source of stale re-deliveries), valid once
-    /// `have_last` is set.
+    /// The last delivered (not dropped) shot: what a stale frame repeats.
+    last_shot: Option<Shot>,
+    /// Frames captured and not yet due, oldest first; rendered only when read.
+    pending: VecDeque<Pending>,
+    /// The rendered frame: the last one polled (or made by `capture_now`).
     last: Slot,
-    have_last: bool,
-    pending: VecDeque<Slot>,
-    pool: Vec<Slot>,
-    current: Option<Slot>,
+    /// Index of the shot `last` holds, if any.
+    rendered: Option<u64>,
+    /// Whether `last` holds a polled frame (what [`Kinect::labels`] reports).
+    polled: bool,
 }
 
 impl Kinect {
@@ -214,15 +227,15 @@ impl Kinect {
             backend,
             renderer_name,
             render,
-            shadow_mask: Vec::new(),
+            error_scratch: error_model::FrameScratch::default(),
             errors,
             faults: FaultProcess::new(&config.faults, seed),
             frame_counter: 0,
-            last: new_slot(config, intrinsics),
-            have_last: false,
+            last_shot: None,
             pending: VecDeque::new(),
-            pool: Vec::new(),
-            current: None,
+            last: new_slot(config, intrinsics),
+            rendered: None,
+            polled: false,
         })
     }
 
@@ -244,13 +257,6 @@ impl Kinect {
     /// The ideal render of the last rendered frame (metric depth, ids, incidence).
     pub fn last_render(&self) -> &RenderOutput {
         &self.render
-    }
-
-    fn take_slot(&mut self) -> Slot {
-        match self.pool.pop() {
-            Some(s) => s,
-            None => new_slot(&self.config, self.intrinsics),
-        }
     }
 
     fn render_into_last(
@@ -287,12 +293,10 @@ impl Kinect {
             baseline_m: self.config.baseline_m,
             frame_index,
         };
-        self.errors
-            .shadow_mask(&self.render, &ctx, &mut self.shadow_mask);
         self.errors.apply(
             &self.render,
             &ctx,
-            &self.shadow_mask,
+            &mut self.error_scratch,
             &mut slot.frame.depth_mm,
         );
         slot.labels.copy_from_slice(&self.render.id);
@@ -304,62 +308,89 @@ impl Kinect {
         f.camera_orientation = pose.orientation;
         f.vehicle_attitude_rpy_deg = camera::attitude_rpy_deg(vehicle_attitude);
         f.stale = false;
-        self.have_last = true;
+        self.rendered = Some(frame_index);
     }
 
-    /// Shutter at `time_s` (the runner calls this at every `k · period`): renders, applies the
-    /// error model and enqueues the frame per the fault model. Dropped frames are not
-    /// rendered at all; a stale capture re-enqueues the previous rendered frame's data.
+    /// Shutter at `time_s` (the runner calls this at every `k · period`): enqueues the frame
+    /// per the fault model. Pixels are made when the frame is read ([`Kinect::poll`]), from
+    /// the pose recorded here, so a frame nobody reads ([`Kinect::skip_due`]) costs nothing
+    /// and one that is read is bit-identical to rendering it at the shutter. Dropped frames
+    /// never arrive; a stale capture re-delivers the previous delivered frame.
     pub fn capture(&mut self, vehicle_position_m: DVec3, vehicle_attitude: DQuat, time_s: f64) {
-        let k = self.frame_counter;
+        let index = self.frame_counter;
         self.frame_counter += 1;
-        match self.faults.next(time_s, self.have_last) {
+        match self.faults.next(time_s, self.last_shot.is_some()) {
             Fate::Dropped => {}
             Fate::Stale { delivered_s } => {
-                let mut slot = self.take_slot();
-                slot.copy_from(&self.last);
-                slot.frame.stale = true;
-                slot.frame.delivered_time_s = delivered_s;
-                self.pending.push_back(slot);
+                if let Some(shot) = self.last_shot {
+                    self.pending.push_back(Pending {
+                        shot,
+                        delivered_s,
+                        stale: true,
+                    });
+                }
             }
             Fate::Delivered { delivered_s } => {
-                self.render_into_last(vehicle_position_m, vehicle_attitude, time_s, k);
-                let mut slot = self.take_slot();
-                slot.copy_from(&self.last);
-                slot.frame.delivered_time_s = delivered_s;
-                self.pending.push_back(slot);
+                let shot = Shot {
+                    vehicle_position_m,
+                    vehicle_attitude,
+                    time_s,
+                    index,
+                };
+                self.last_shot = Some(shot);
+                self.pending.push_back(Pending {
+                    shot,
+                    delivered_s,
+                    stale: false,
+                });
             }
         }
     }
 
-    /// The newest frame whose delivery time is ≤ `time_s`, if any arrived since the last poll
-    /// (older ones that came due in the same interval are superseded, as a driver handing out
-    /// the latest frame does). Dropped frames never arrive.
-    pub fn poll(&mut self, time_s: f64) -> Option<&DepthFrame> {
-        let mut got = false;
+    /// Takes every frame due by `time_s` off the queue; the newest of them (older ones that
+    /// came due in the same interval are superseded, as a driver handing out the latest frame
+    /// does).
+    fn take_due(&mut self, time_s: f64) -> Option<Pending> {
+        let mut newest = None;
         while self
             .pending
             .front()
-            .is_some_and(|s| s.frame.delivered_time_s <= time_s + 1e-9)
+            .is_some_and(|p| p.delivered_s <= time_s + 1e-9)
         {
-            if let Some(s) = self.pending.pop_front() {
-                if let Some(old) = self.current.replace(s) {
-                    self.pool.push(old);
-                }
-                got = true;
-            }
+            newest = self.pending.pop_front();
         }
-        if got {
-            self.current.as_ref().map(|s| &s.frame)
-        } else {
-            None
+        newest
+    }
+
+    /// The newest frame whose delivery time is ≤ `time_s`, if any arrived since the last poll
+    /// (rendered now, from its shutter pose).
+    pub fn poll(&mut self, time_s: f64) -> Option<&DepthFrame> {
+        let p = self.take_due(time_s)?;
+        if self.rendered != Some(p.shot.index) {
+            let s = p.shot;
+            self.render_into_last(s.vehicle_position_m, s.vehicle_attitude, s.time_s, s.index);
         }
+        let f = &mut self.last.frame;
+        f.delivered_time_s = p.delivered_s;
+        f.stale = p.stale;
+        self.polled = true;
+        Some(&self.last.frame)
+    }
+
+    /// Discards the frames due by `time_s` without rendering them, for a reader that would
+    /// ignore them; whether any was due.
+    pub fn skip_due(&mut self, time_s: f64) -> bool {
+        self.take_due(time_s).is_some()
     }
 
     /// Ground-truth object ids ([`crate::scene::object_id`]) of the last polled frame; empty
     /// before the first.
     pub fn labels(&self) -> &[u16] {
-        self.current.as_ref().map_or(&[], |s| &s.labels[..])
+        if self.polled {
+            &self.last.labels
+        } else {
+            &[]
+        }
     }
 
     /// Renders and applies the error model right now, bypassing the fault model (for
@@ -373,6 +404,7 @@ impl Kinect {
         let k = self.frame_counter;
         self.frame_counter += 1;
         self.render_into_last(vehicle_position_m, vehicle_attitude, time_s, k);
+        self.polled = false;
         (&self.last.frame, &self.last.labels[..])
     }
 }

@@ -7,12 +7,14 @@ use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use super::blobs::BlobField;
-use super::fastmath::{acos_approx, round_fast, table_normal};
-use super::noise::{axial_sigma_m, lateral_sigma_px, quantise_depth_m};
+use super::edges::{mark_near_edges, EdgeScratch, NEAR_EDGE, REACH_PX};
+use super::fastmath::{acos_approx, max_abs_table_normal, round_fast, table_normal};
+use super::lattice::Lattice;
+use super::noise::{axial_sigma_m, lateral_sigma_px};
 use super::{ErrorModel, ProjectorSide, ShadowMethod};
 use crate::kinect::camera::{CameraPose, Intrinsics};
 use crate::kinect::render::RenderOutput;
-use crate::rng::{hash4, mix64, stream};
+use crate::rng::{hash3_prefix, hash4_last, stream};
 use crate::scene::{Material, Scene};
 
 /// Salt of the material-dropout blob field.
@@ -31,6 +33,42 @@ pub struct ErrorApplier {
     material_field: BlobField,
     sun_field: BlobField,
     cos_grazing: f64,
+    /// σ_L (px) by |cos θ| in steps of 1/[`LATERAL_TABLE_STEPS`].
+    lateral_by_cos: Vec<f64>,
+    /// Up to this σ_L no jitter draw reaches beyond [`REACH_PX`].
+    jitter_skip_sigma_px: f64,
+}
+
+/// Flag bit: the projector cannot light the pixel.
+const IN_SHADOW: u8 = 0b01;
+
+/// Per-frame buffers of [`ErrorApplier::apply`], kept between frames.
+#[derive(Debug, Default, Clone)]
+pub struct FrameScratch {
+    /// One byte a pixel: [`IN_SHADOW`] | [`NEAR_EDGE`].
+    flags: Vec<u8>,
+    edges: EdgeScratch,
+}
+
+/// Steps of the σ_L-by-cos θ table (the render stores cos θ to 1/65535 anyway).
+const LATERAL_TABLE_STEPS: usize = 1024;
+
+/// What one frame's pixels share: the camera rotation and the tables.
+struct FrameTables<'a> {
+    rot: DMat3,
+    /// `hash4(seed, KINECT_PIXELS, frame, ·)` up to the pixel index.
+    hash_prefix: u64,
+    lattice: Option<&'a Lattice>,
+    lateral: &'a [f64],
+}
+
+impl FrameTables<'_> {
+    /// σ_L in pixels for a surface seen at |cos θ| = `cos`.
+    #[inline]
+    fn lateral_sigma_px(&self, cos: f32) -> f64 {
+        let i = (cos.clamp(0.0, 1.0) * LATERAL_TABLE_STEPS as f32 + 0.5) as usize;
+        self.lateral[i.min(LATERAL_TABLE_STEPS)]
+    }
 }
 
 /// A sun patch with its rotation precomputed.
@@ -100,6 +138,14 @@ impl ErrorApplier {
             material_field: BlobField::new(seed, SALT_MATERIAL, model.materials.blob_size_m),
             sun_field: BlobField::new(seed, SALT_SUN, model.sunlight.blob_size_m),
             cos_grazing: model.grazing.max_angle_deg.to_radians().cos(),
+            lateral_by_cos: (0..=LATERAL_TABLE_STEPS)
+                .map(|i| {
+                    let cos = i as f64 / LATERAL_TABLE_STEPS as f64;
+                    lateral_sigma_px(&model.lateral_jitter, cos.acos())
+                })
+                .collect(),
+            // |round(σ·N)| ≤ R whenever σ·max|N| < R + ½.
+            jitter_skip_sigma_px: (REACH_PX as f64 + 0.5) / max_abs_table_normal() * (1.0 - 1e-9),
         }
     }
 
@@ -134,7 +180,7 @@ impl ErrorApplier {
                         let s = inv + col;
                         // Depth tolerance dz as an inverse-depth tolerance (first order).
                         let tol = (sh.tolerance_m + sh.tolerance_rel * z) * inv * inv;
-                        mrow[u] = u8::from(best > s + tol);
+                        mrow[u] = if best > s + tol { IN_SHADOW } else { 0 };
                         best = best.max(s);
                     } else {
                         mrow[u] = 0;
@@ -167,23 +213,47 @@ impl ErrorApplier {
         }
     }
 
-    /// Writes the Kinect reading of `render` into `out_mm` (0 = no reading). `shadow` is the
-    /// mask from [`ErrorApplier::shadow_mask`] for this render.
+    /// Writes the Kinect reading of `render` into `out_mm` (0 = no reading), using `scratch`
+    /// (reused between frames) for the per-pixel flags: projector shadow and nearness to a
+    /// discontinuity.
     pub fn apply(
         &self,
         render: &RenderOutput,
         ctx: &ErrorContext,
-        shadow: &[u8],
+        scratch: &mut FrameScratch,
         out_mm: &mut [u16],
     ) {
         let w = render.width as usize;
         if w == 0 {
             return;
         }
+        self.shadow_mask(render, ctx, &mut scratch.flags);
+        if self.model.lateral_jitter.enabled {
+            mark_near_edges(
+                &render.z_m,
+                &render.id,
+                w,
+                self.model.lateral_jitter.discontinuity,
+                &mut scratch.edges,
+                &mut scratch.flags,
+            );
+        }
+        let flags = &scratch.flags;
         let rot = ctx.pose.rotation();
+        let lattice = self
+            .model
+            .quantisation
+            .enabled
+            .then(|| Lattice::new(&self.model, ctx.intrinsics.fx, ctx.baseline_m));
+        let frame = FrameTables {
+            rot,
+            hash_prefix: hash3_prefix(self.seed, stream::KINECT_PIXELS, ctx.frame_index),
+            lattice: lattice.as_ref(),
+            lateral: &self.lateral_by_cos,
+        };
         out_mm.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
             for (u, px) in row.iter_mut().enumerate() {
-                *px = self.pixel(render, ctx, shadow, &rot, u, v);
+                *px = self.pixel(render, ctx, flags, &frame, u, v);
             }
         });
     }
@@ -193,8 +263,8 @@ impl ErrorApplier {
         &self,
         r: &RenderOutput,
         ctx: &ErrorContext,
-        shadow: &[u8],
-        rot: &DMat3,
+        flags: &[u8],
+        frame: &FrameTables,
         u: usize,
         v: usize,
     ) -> u16 {
@@ -203,30 +273,28 @@ impl ErrorApplier {
         let h = r.height as usize;
         let idx = v * w + u;
         let z0 = r.z_m[idx] as f64;
-        let hash = hash4(
-            self.seed,
-            stream::KINECT_PIXELS,
-            ctx.frame_index,
-            idx as u64,
-        );
+        let hash = hash4_last(frame.hash_prefix, idx as u64);
         let (mut su, mut sv) = (u, v);
         // Lateral jitter: only across a discontinuity does the sample change.
-        if m.lateral_jitter.enabled {
-            let theta0 = acos_approx(r.cos_incidence[idx] as f64);
-            let sigma = lateral_sigma_px(&m.lateral_jitter, theta0);
-            let du = round_fast(sigma * table_normal(mix64(hash ^ 0x0a0a))) as i64;
-            let dv = round_fast(sigma * table_normal(mix64(hash ^ 0x0b0b))) as i64;
-            if du != 0 || dv != 0 {
-                let nu = (u as i64 + du).clamp(0, w as i64 - 1) as usize;
-                let nv = (v as i64 + dv).clamp(0, h as i64 - 1) as usize;
-                let j = nv * w + nu;
-                let zj = r.z_m[j] as f64;
-                let jump = r.id[j] != r.id[idx]
-                    || (zj - z0).abs() > m.lateral_jitter.discontinuity * z0.max(zj);
-                if jump {
-                    su = nu;
-                    sv = nv;
-                }
+        let sigma = frame.lateral_sigma_px(r.cos_incidence[idx]);
+        // Away from discontinuities, and with draws that cannot leave the checked window, the
+        // jitter cannot change the pixel (see `edges`): skip it.
+        let may_jump = flags[idx] & NEAR_EDGE != 0 || sigma > self.jitter_skip_sigma_px;
+        if m.lateral_jitter.enabled && may_jump {
+            // Bits below the 12 the axial draw uses: independent draws from the same hash.
+            let du = round_fast(sigma * table_normal(hash << 12)) as i64;
+            let dv = round_fast(sigma * table_normal(hash << 24)) as i64;
+            // No test for du = dv = 0: that branch is a coin flip the CPU cannot predict,
+            // and the lookup below is cheap (the pixel itself never counts as a jump).
+            let nu = (u as i64 + du).clamp(0, w as i64 - 1) as usize;
+            let nv = (v as i64 + dv).clamp(0, h as i64 - 1) as usize;
+            let j = nv * w + nu;
+            let zj = r.z_m[j] as f64;
+            let jump = (r.id[j] != r.id[idx])
+                | ((zj - z0).abs() > m.lateral_jitter.discontinuity * z0.max(zj));
+            if jump {
+                su = nu;
+                sv = nv;
             }
         }
         let sidx = sv * w + su;
@@ -238,7 +306,7 @@ impl ErrorApplier {
         if m.grazing.enabled && cos < self.cos_grazing {
             return 0;
         }
-        if shadow.get(sidx).is_some_and(|&s| s != 0) {
+        if flags[sidx] & IN_SHADOW != 0 {
             return 0;
         }
         let k = &ctx.intrinsics;
@@ -268,7 +336,7 @@ impl ErrorApplier {
                 z * (sv as f64 - k.cy) / k.fy,
                 z,
             );
-            let p = ctx.pose.position_m + *rot * p_cam;
+            let p = ctx.pose.position_m + frame.rot * p_cam;
             if need_mat {
                 let mm = &m.materials;
                 let p_drop = match mat {
@@ -294,26 +362,22 @@ impl ErrorApplier {
                 }
             }
         }
+        if let Some(lattice) = frame.lattice {
+            // Fast path: noise and rounding in disparity-lattice units (see `lattice`).
+            let d = lattice.steps(z);
+            let mut dq = d;
+            if m.axial_noise.enabled {
+                let theta = if cos < 0.5 { acos_approx(cos) } else { 0.0 };
+                dq += lattice.sigma(d, theta) * table_normal(hash);
+            }
+            return lattice.mm(round_fast(dq) as i64);
+        }
+        // Quantisation off: noise in depth, no lattice.
         let mut zq = z;
         if m.axial_noise.enabled {
             // The angle term only exists above 60° (cos θ < 0.5): skip the arccos below.
             let theta = if cos < 0.5 { acos_approx(cos) } else { 0.0 };
-            let sigma = axial_sigma_m(&m.axial_noise, z, theta);
-            let sigma_add = if m.quantisation.enabled {
-                let step = z * z / (m.quantisation.subpixel * k.fx * ctx.baseline_m);
-                (sigma * sigma - step * step / 12.0)
-                    .max(0.25 * sigma * sigma)
-                    .sqrt()
-            } else {
-                sigma
-            };
-            zq += sigma_add * table_normal(hash);
-        }
-        if m.quantisation.enabled {
-            match quantise_depth_m(zq, k.fx, ctx.baseline_m, m.quantisation.subpixel) {
-                Some(q) => zq = q,
-                None => return 0,
-            }
+            zq += axial_sigma_m(&m.axial_noise, z, theta) * table_normal(hash);
         }
         if zq <= 0.0 {
             return 0;

@@ -90,6 +90,11 @@ fn table() -> &'static [f32; LEVELS] {
     })
 }
 
+/// The largest |value| [`table_normal`] returns (≈ 3.48).
+pub fn max_abs_table_normal() -> f64 {
+    table().iter().fold(0.0f64, |m, &v| m.max((v as f64).abs()))
+}
+
 /// Standard normal (4096-level inverse-CDF table) from the top 12 bits of a hash.
 #[inline]
 pub fn table_normal(h: u64) -> f64 {

@@ -16,10 +16,12 @@
 
 mod apply;
 mod blobs;
+mod edges;
 pub mod fastmath;
+mod lattice;
 mod noise;
 
-pub use apply::{ErrorApplier, ErrorContext};
+pub use apply::{ErrorApplier, ErrorContext, FrameScratch};
 pub use blobs::BlobField;
 pub use noise::{axial_sigma_m, lateral_sigma_px, quantise_depth_m};
 
