@@ -1,13 +1,17 @@
-//! Regression over the scenario library: `landsim suite` flies the companion scenes on a fixed
-//! seed and every expectation of every scene must hold. (`landsim suite scenarios/scenes
-//! --seeds 3` runs the full library on more seeds.)
+//! Regression over the whole scenario library: `landsim suite scenarios/scenes --seeds 3` flies
+//! every scene on three fixed seeds and every expectation of every run must hold (more seeds:
+//! `landsim suite scenarios/scenes --seeds K`).
 
+use std::collections::BTreeSet;
 use std::path::Path;
 use std::process::Command;
 
-/// Every companion scene of the library (the scripted `land_10m` and `hover_gusts` have
-/// their own tests).
-const SCENES: &[&str] = &[
+/// Seeds per scene in CI.
+const SEEDS: usize = 3;
+
+/// The companion scenes the library must contain (besides the scripted `land_10m` and
+/// `hover_gusts`): the cases of the landing issue.
+const REQUIRED: &[&str] = &[
     "ground_only",
     "desk_edge",
     "cone",
@@ -26,15 +30,19 @@ const SCENES: &[&str] = &[
 ];
 
 #[test]
-fn the_library_lands_safely_on_a_fixed_seed() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/scenes");
-    let dir = tempfile::tempdir().unwrap();
-    let scenes = dir.path().join("scenes");
-    std::fs::create_dir(&scenes).unwrap();
-    for s in SCENES {
-        let file = format!("{s}.toml");
-        std::fs::copy(root.join(&file), scenes.join(&file)).unwrap();
+fn the_library_lands_safely_on_three_seeds() {
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/scenes");
+    let names: BTreeSet<String> = std::fs::read_dir(&scenes)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "toml").then(|| p.file_stem().unwrap().to_string_lossy().into())
+        })
+        .collect();
+    for r in REQUIRED {
+        assert!(names.contains(*r), "scene {r} missing from the library");
     }
+    let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let junit = dir.path().join("junit.xml");
     let output = Command::new(env!("CARGO_BIN_EXE_landsim"))
@@ -44,7 +52,7 @@ fn the_library_lands_safely_on_a_fixed_seed() {
         .arg(&out)
         .arg("--junit")
         .arg(&junit)
-        .args(["--renderer", "auto"])
+        .args(["--seeds", &SEEDS.to_string(), "--renderer", "auto"])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&output.stdout);
@@ -52,11 +60,16 @@ fn the_library_lands_safely_on_a_fixed_seed() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let entries = summary.as_array().unwrap();
-    assert_eq!(entries.len(), SCENES.len());
+    assert_eq!(entries.len(), names.len() * SEEDS);
+    let mut runs = BTreeSet::new();
     for e in entries {
         assert_eq!(e["passed"], true, "{e}");
         let vz = e["vertical_speed_mps"].as_f64().unwrap();
         assert!(vz <= 0.6, "{e}");
+        runs.insert((
+            e["scenario"].as_str().unwrap().to_string(),
+            e["seed"].as_u64().unwrap(),
+        ));
         let artifacts = Path::new(e["artifacts"].as_str().unwrap());
         for f in ["result.json", "trajectory.csv", "flight.png", "topdown.png"] {
             assert!(
@@ -66,7 +79,12 @@ fn the_library_lands_safely_on_a_fixed_seed() {
             );
         }
     }
+    assert_eq!(
+        runs.len(),
+        names.len() * SEEDS,
+        "every scene on distinct seeds"
+    );
     let xml = std::fs::read_to_string(&junit).unwrap();
     assert!(xml.contains("<testsuite"), "{xml}");
-    assert_eq!(xml.matches("<testcase").count(), SCENES.len());
+    assert_eq!(xml.matches("<testcase").count(), names.len() * SEEDS);
 }

@@ -139,3 +139,19 @@ fn the_tlog_holds_the_mavlink_stream() {
         "timestamps are on the sim epoch"
     );
 }
+
+#[test]
+fn rendering_only_the_frames_the_companion_reads_does_not_change_the_flight() {
+    use scenarios::runner::{RunOptions, Runner};
+    let scenario = scenarios::format::load(&scene("desk_edge.toml")).expect("scenario loads");
+    let fly = |every: bool| {
+        let mut runner = Runner::new(&scenario, &RunOptions::default()).expect("runner");
+        runner.render_every_frame(every);
+        runner.run_to_end().expect("flies").result
+    };
+    let (lazy, every) = (fly(false), fly(true));
+    assert!(lazy.passed, "desk_edge passes");
+    assert_eq!(lazy.trajectory_sha256, every.trajectory_sha256);
+    assert_eq!(lazy.landing_point_m, every.landing_point_m);
+    assert_eq!(lazy.events.len(), every.events.len());
+}

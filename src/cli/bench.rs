@@ -331,7 +331,23 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
         Some(5.0),
         true,
         format!(
-            "{}: 30 Hz depth frames, error model, companion + detector, MAVLink",
+            "{}: 30 Hz depth frames (rendered when the companion reads them), error model, companion + detector, MAVLink",
+            camera_scenario.name
+        ),
+    ));
+    let every_rtf = measure(r.min(2), || {
+        let mut runner = runner::Runner::new(&camera_scenario, &options)?;
+        runner.render_every_frame(true);
+        Ok(runner.run_to_end()?.result.real_time_factor)
+    })?;
+    figures.push(figure(
+        "closed loop with camera, every frame rendered",
+        every_rtf,
+        "× real time",
+        Some(5.0),
+        true,
+        format!(
+            "{}: as above, but all 30 Hz frames rendered, also those the companion ignores",
             camera_scenario.name
         ),
     ));

@@ -143,7 +143,14 @@ struct Assessment {
     point: DVec3,
     /// Height of the camera above the surface there, metres.
     height_m: f64,
+    /// Radius of the obstacle-free disc around it, as the detector saw it, metres.
+    clearance_m: f64,
 }
+
+/// Re-centre during confirm when a landing point this much roomier is seen from above...
+const RECENTRE_GAIN_M: f64 = 0.1;
+/// ...and it lies at least this far from the current target, metres.
+const RECENTRE_MIN_SHIFT_M: f64 = 0.1;
 
 /// Keep at most this many key frames (a long search would otherwise hoard memory).
 const MAX_KEY_FRAMES: usize = 24;
@@ -179,6 +186,8 @@ pub struct Companion {
     bad_frames: u32,
     last_good: Option<Assessment>,
     frames_seen: u64,
+    /// Whether the current candidate was already re-centred once during confirm.
+    recentred: bool,
     streams_requested: bool,
     /// A refused command is retried no earlier than this, seconds.
     retry_at_s: f64,
@@ -262,6 +271,7 @@ impl Companion {
             bad_frames: 0,
             last_good: None,
             frames_seen: 0,
+            recentred: false,
             streams_requested: false,
             retry_at_s: f64::NEG_INFINITY,
             candidate: None,
@@ -584,14 +594,24 @@ impl Companion {
         }
     }
 
+    /// Whether the companion is in a state that judges depth frames (assess, confirm,
+    /// descend). In the others it ignores them, so the runner need not render them.
+    pub fn wants_frames(&self) -> bool {
+        matches!(
+            self.state,
+            State::Assess { .. } | State::Confirm { .. } | State::Descend { .. }
+        )
+    }
+
+    /// Counts a delivered frame the companion did not look at (see [`Companion::wants_frames`]).
+    pub fn on_frame_ignored(&mut self) {
+        self.frames_seen += 1;
+    }
+
     /// Judges one delivered depth frame taken with vehicle attitude `frame.vehicle_attitude`.
     pub fn on_frame(&mut self, frame: &sim::kinect::DepthFrame, now: f64) {
         self.frames_seen += 1;
-        let judging = matches!(
-            self.state,
-            State::Assess { .. } | State::Confirm { .. } | State::Descend { .. }
-        );
-        if !judging {
+        if !self.wants_frames() {
             return;
         }
         let intrinsics = detector::Intrinsics {
@@ -635,6 +655,7 @@ impl Companion {
             .map(|lp| Assessment {
                 point: pose.position_m + pose.orientation * DVec3::from_array(lp.camera_m),
                 height_m: lp.camera_m[2],
+                clearance_m: lp.clearance_m,
             });
         let safe_view = result.verdict == Verdict::Safe && trustworthy;
         let index = frame.frame_index;
@@ -645,6 +666,7 @@ impl Companion {
             } => {
                 if let Some(a) = self.extend_streak(assessment) {
                     self.candidate = Some(a);
+                    self.recentred = false;
                     self.search_index = point_index;
                     let target = DVec2::new(a.point.x, a.point.y);
                     self.keep(frame, &mask, "accept");
@@ -667,6 +689,36 @@ impl Companion {
                 }
             }
             State::Confirm { target } => {
+                // Seen from straight above, the view is no longer cut by the image border
+                // where the point was found: if a clearly roomier point shows up consistently,
+                // move over it once before committing.
+                if !self.recentred {
+                    if let Some(better) = self.extend_streak(assessment) {
+                        let before = self.candidate.map_or(0.0, |c| c.clearance_m);
+                        let shift =
+                            DVec2::new(better.point.x - target.x, better.point.y - target.y)
+                                .length();
+                        if better.clearance_m >= before + RECENTRE_GAIN_M
+                            && shift >= RECENTRE_MIN_SHIFT_M
+                        {
+                            self.recentred = true;
+                            self.candidate = Some(better);
+                            let to = DVec2::new(better.point.x, better.point.y);
+                            self.keep(frame, &mask, "recentre");
+                            self.decide(
+                                now,
+                                Some(index),
+                                State::Reposition { target: to },
+                                format!(
+                                    "roomier landing point ({:.2}, {:.2}) seen from above: \
+                                     clearance {:.2} m instead of {:.2} m",
+                                    to.x, to.y, better.clearance_m, before
+                                ),
+                            );
+                            return;
+                        }
+                    }
+                }
                 // Confirmed when the footprint disc around the landing point, now seen from
                 // straight above, stays clear of obstacles for N frames.
                 let good = trustworthy && self.disc_clear(&mask, frame, target, &pose, footprint_m);
@@ -681,6 +733,7 @@ impl Companion {
                     self.last_good = Some(Assessment {
                         point: DVec3::new(target.x, target.y, surface_z),
                         height_m,
+                        clearance_m: self.candidate.map_or(0.0, |c| c.clearance_m),
                     });
                     self.keep(frame, &mask, "descend");
                     self.decide(
@@ -770,7 +823,12 @@ impl Companion {
             let n = self.streak.len() as f64;
             let point = self.streak.iter().map(|s| s.point).sum::<DVec3>() / n;
             let height_m = self.streak.iter().map(|s| s.height_m).sum::<f64>() / n;
-            Some(Assessment { point, height_m })
+            let clearance_m = self.streak.iter().map(|s| s.clearance_m).sum::<f64>() / n;
+            Some(Assessment {
+                point,
+                height_m,
+                clearance_m,
+            })
         } else {
             None
         }

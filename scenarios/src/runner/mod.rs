@@ -104,6 +104,9 @@ struct CompanionClient {
     companion: Companion,
     camera: Kinect,
     sender: Sender,
+    /// Render every delivered frame, even those the companion ignores (see
+    /// [`Runner::render_every_frame`]).
+    render_all: bool,
 }
 
 /// The clients of the vehicle inside a run: the mission script, the optional companion and
@@ -179,7 +182,12 @@ impl Clients {
             }
         }
         if let Some(c) = self.companion.as_mut() {
-            if let Some(frame) = c.camera.poll(now) {
+            // Frames the companion would ignore are taken off the queue unrendered.
+            if !c.render_all && !c.companion.wants_frames() {
+                if c.camera.skip_due(now) {
+                    c.companion.on_frame_ignored();
+                }
+            } else if let Some(frame) = c.camera.poll(now) {
                 c.companion.on_frame(frame, now);
             }
             c.companion.update(now);
@@ -263,6 +271,7 @@ impl Runner {
                     companion,
                     camera,
                     sender: Sender::new(crate::link::COMPANION_SYSTEM_ID, COMPANION_COMPONENT_ID),
+                    render_all: false,
                 })
             }
             _ => None,
@@ -308,6 +317,15 @@ impl Runner {
     /// Simulated time, seconds.
     pub fn time_s(&self) -> f64 {
         self.sim.time_s()
+    }
+
+    /// By default the camera renders only the frames the companion reads (it ignores them
+    /// outside assess/confirm/descend); with `true` every delivered frame is rendered, as a
+    /// companion that looks at all of them would need. The flight is the same either way.
+    pub fn render_every_frame(&mut self, all: bool) {
+        if let Some(c) = self.clients.companion.as_mut() {
+            c.render_all = all;
+        }
     }
 
     /// How the run ended, once it has.
