@@ -7,7 +7,7 @@ use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use super::blobs::BlobField;
-use super::edges::{mark_near_edges, EdgeScratch, NEAR_EDGE, REACH_PX};
+use super::edges::{EdgeBlocks, REACH_PX};
 use super::fastmath::{acos_approx, max_abs_table_normal, round_fast, table_normal};
 use super::lattice::Lattice;
 use super::noise::{axial_sigma_m, lateral_sigma_px};
@@ -45,9 +45,9 @@ const IN_SHADOW: u8 = 0b01;
 /// Per-frame buffers of [`ErrorApplier::apply`], kept between frames.
 #[derive(Debug, Default, Clone)]
 pub struct FrameScratch {
-    /// One byte a pixel: [`IN_SHADOW`] | [`NEAR_EDGE`].
+    /// One byte a pixel: [`IN_SHADOW`].
     flags: Vec<u8>,
-    edges: EdgeScratch,
+    edges: EdgeBlocks,
 }
 
 /// Steps of the σ_L-by-cos θ table (the render stores cos θ to 1/65535 anyway).
@@ -60,14 +60,24 @@ struct FrameTables<'a> {
     hash_prefix: u64,
     lattice: Option<&'a Lattice>,
     lateral: &'a [f64],
+    /// Per-pixel flags ([`IN_SHADOW`]).
+    flags: &'a [u8],
+    /// Where jitter may change a pixel.
+    edges: &'a EdgeBlocks,
+}
+
+/// σ_L in pixels from the by-cos table, for a surface seen at |cos θ| = `cos`.
+#[inline]
+fn lateral_sigma(table: &[f64], cos: f32) -> f64 {
+    let i = (cos.clamp(0.0, 1.0) * LATERAL_TABLE_STEPS as f32 + 0.5) as usize;
+    table[i.min(LATERAL_TABLE_STEPS)]
 }
 
 impl FrameTables<'_> {
     /// σ_L in pixels for a surface seen at |cos θ| = `cos`.
     #[inline]
     fn lateral_sigma_px(&self, cos: f32) -> f64 {
-        let i = (cos.clamp(0.0, 1.0) * LATERAL_TABLE_STEPS as f32 + 0.5) as usize;
-        self.lateral[i.min(LATERAL_TABLE_STEPS)]
+        lateral_sigma(self.lateral, cos)
     }
 }
 
@@ -229,16 +239,16 @@ impl ErrorApplier {
         }
         self.shadow_mask(render, ctx, &mut scratch.flags);
         if self.model.lateral_jitter.enabled {
-            mark_near_edges(
+            let skip = self.jitter_skip_sigma_px;
+            scratch.edges.mark(
                 &render.z_m,
                 &render.id,
+                &render.cos_incidence,
                 w,
                 self.model.lateral_jitter.discontinuity,
-                &mut scratch.edges,
-                &mut scratch.flags,
+                |cos| lateral_sigma(&self.lateral_by_cos, cos) > skip,
             );
         }
-        let flags = &scratch.flags;
         let rot = ctx.pose.rotation();
         let lattice = self
             .model
@@ -250,10 +260,12 @@ impl ErrorApplier {
             hash_prefix: hash3_prefix(self.seed, stream::KINECT_PIXELS, ctx.frame_index),
             lattice: lattice.as_ref(),
             lateral: &self.lateral_by_cos,
+            flags: &scratch.flags,
+            edges: &scratch.edges,
         };
         out_mm.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
             for (u, px) in row.iter_mut().enumerate() {
-                *px = self.pixel(render, ctx, flags, &frame, u, v);
+                *px = self.pixel(render, ctx, &frame, u, v);
             }
         });
     }
@@ -263,7 +275,6 @@ impl ErrorApplier {
         &self,
         r: &RenderOutput,
         ctx: &ErrorContext,
-        flags: &[u8],
         frame: &FrameTables,
         u: usize,
         v: usize,
@@ -276,22 +287,19 @@ impl ErrorApplier {
         let hash = hash4_last(frame.hash_prefix, idx as u64);
         let (mut su, mut sv) = (u, v);
         // Lateral jitter: only across a discontinuity does the sample change.
-        let sigma = frame.lateral_sigma_px(r.cos_incidence[idx]);
         // Away from discontinuities, and with draws that cannot leave the checked window, the
-        // jitter cannot change the pixel (see `edges`): skip it.
-        let may_jump = flags[idx] & NEAR_EDGE != 0 || sigma > self.jitter_skip_sigma_px;
-        if m.lateral_jitter.enabled && may_jump {
+        // jitter cannot change the pixel (see `edges`): skip the draws.
+        if m.lateral_jitter.enabled && frame.edges.near_edge(u, v) {
+            let sigma = frame.lateral_sigma_px(r.cos_incidence[idx]);
             // Bits below the 12 the axial draw uses: independent draws from the same hash.
             let du = round_fast(sigma * table_normal(hash << 12)) as i64;
             let dv = round_fast(sigma * table_normal(hash << 24)) as i64;
-            // No test for du = dv = 0: that branch is a coin flip the CPU cannot predict,
-            // and the lookup below is cheap (the pixel itself never counts as a jump).
             let nu = (u as i64 + du).clamp(0, w as i64 - 1) as usize;
             let nv = (v as i64 + dv).clamp(0, h as i64 - 1) as usize;
             let j = nv * w + nu;
             let zj = r.z_m[j] as f64;
-            let jump = (r.id[j] != r.id[idx])
-                | ((zj - z0).abs() > m.lateral_jitter.discontinuity * z0.max(zj));
+            let jump = r.id[j] != r.id[idx]
+                || (zj - z0).abs() > m.lateral_jitter.discontinuity * z0.max(zj);
             if jump {
                 su = nu;
                 sv = nv;
@@ -306,7 +314,7 @@ impl ErrorApplier {
         if m.grazing.enabled && cos < self.cos_grazing {
             return 0;
         }
-        if flags[sidx] & IN_SHADOW != 0 {
+        if frame.flags[sidx] & IN_SHADOW != 0 {
             return 0;
         }
         let k = &ctx.intrinsics;
@@ -346,7 +354,7 @@ impl ErrorApplier {
                     Material::IrAbsorbing => mm.ir_absorbing_dropout,
                     Material::Diffuse => 0.0,
                 };
-                if p_drop > 0.0 && self.material_field.uniform(p) < p_drop {
+                if p_drop > 0.0 && self.material_field.below(p, p_drop) {
                     return 0;
                 }
             }
@@ -356,7 +364,7 @@ impl ErrorApplier {
                     let s = &m.sunlight;
                     let snr = (s.half_loss_irradiance_w_m2 / e) * (s.reference_range_m / z).powi(2);
                     let p_valid = 1.0 / (1.0 + snr.powf(-s.steepness));
-                    if self.sun_field.uniform(p) >= p_valid {
+                    if !self.sun_field.below(p, p_valid) {
                         return 0;
                     }
                 }

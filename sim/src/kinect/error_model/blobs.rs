@@ -87,6 +87,21 @@ impl BlobField {
         let r = self.raw(p);
         self.sorted.partition_point(|&s| s < r) as f64 / self.sorted.len() as f64
     }
+
+    /// Exactly `self.uniform(p) < prob`, without the CDF search: with c samples below the raw
+    /// value r, c/N < prob ⇔ c < ⌈prob·N⌉ = K ⇔ the K-th smallest sample is ≥ r.
+    #[inline]
+    pub fn below(&self, p: DVec3, prob: f64) -> bool {
+        let n = self.sorted.len();
+        let k = (prob * n as f64).ceil();
+        if k.is_nan() || k < 1.0 {
+            return false;
+        }
+        if k > n as f64 {
+            return true;
+        }
+        self.sorted[k as usize - 1] >= self.raw(p)
+    }
 }
 
 #[cfg(test)]
@@ -109,6 +124,17 @@ mod tests {
             }
             let frac = hits as f64 / n as f64;
             assert!((frac - p).abs() < 0.08, "p {p} frac {frac}");
+        }
+    }
+
+    #[test]
+    fn below_is_exactly_uniform_under_the_threshold() {
+        let f = BlobField::new(9, 2, 0.15);
+        for i in 0..4000 {
+            let q = DVec3::new(i as f64 * 0.0137, (i % 17) as f64 * 0.041, 0.3);
+            for prob in [0.0, 1e-4, 0.05, 0.3, 0.5, 0.77, 0.999, 1.0, 1.5] {
+                assert_eq!(f.below(q, prob), f.uniform(q) < prob, "{q} {prob}");
+            }
         }
     }
 

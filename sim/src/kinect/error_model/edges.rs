@@ -1,160 +1,100 @@
 //! Which pixels lie within the lateral jitter's reach of a depth discontinuity.
 //!
 //! Lateral jitter only changes a pixel whose jittered sample lands on another object or across
-//! a depth jump. Where a whole (2R+1)² window holds one object id and its depth range is within
-//! the discontinuity threshold of its nearest depth, no sample in it can count as a jump, so
-//! the pixel keeps its own reading whatever the draw — and the per-pixel jitter work (two
-//! draws, a neighbour lookup) can be skipped without changing a single output bit. Flat
+//! a depth jump. Where a window of R pixels around it holds one object id and its depth range
+//! is within the discontinuity threshold of its nearest depth, no sample in it can count as a
+//! jump, so the pixel keeps its own reading whatever the draw — and the per-pixel jitter work
+//! (two draws, a neighbour lookup) can be skipped without changing a single output bit. Flat
 //! floors, the bulk of a landing frame, are all such pixels.
 //!
-//! The window extrema are separable: a horizontal pass of running min/max per row, then a
-//! vertical pass over the row results; both loops are written to auto-vectorise.
+//! The test is made per block of [`BLOCK`]×[`BLOCK`] pixels over the block grown by R on every
+//! side (about three reads a pixel); a block that fails it marks all its pixels.
 
 use rayon::prelude::*;
 
-/// Jitter reach R in pixels: windows are (2R+1)² pixels.
+/// Jitter reach R in pixels: a pixel's window reaches R pixels each way.
 pub const REACH_PX: usize = 3;
 
-/// Flag bit: the pixel is within [`REACH_PX`] of a discontinuity (or of another object).
-pub const NEAR_EDGE: u8 = 0b10;
+/// Block edge, pixels.
+pub const BLOCK: usize = 8;
 
-/// Reused buffers of the window passes.
+/// Per-block verdicts of one frame: `true` where a jitter draw may change a pixel.
 #[derive(Debug, Default, Clone)]
-pub struct EdgeScratch {
-    zmin: Vec<f32>,
-    zmax: Vec<f32>,
-    idmin: Vec<u16>,
-    idmax: Vec<u16>,
+pub struct EdgeBlocks {
+    near: Vec<bool>,
+    /// Smallest |cos θ| of each block's own pixels (largest jitter σ, which grows with θ).
+    min_cos: Vec<f32>,
+    blocks_x: usize,
 }
 
-#[inline]
-fn min_f(a: f32, b: f32) -> f32 {
-    if b < a {
-        b
-    } else {
-        a
+impl EdgeBlocks {
+    /// Whether pixel (u, v) may change under a jitter within [`REACH_PX`].
+    #[inline]
+    pub fn near_edge(&self, u: usize, v: usize) -> bool {
+        self.near[(v / BLOCK) * self.blocks_x + u / BLOCK]
     }
-}
 
-#[inline]
-fn max_f(a: f32, b: f32) -> f32 {
-    if b > a {
-        b
-    } else {
-        a
-    }
-}
-
-/// Window extrema along one row (or column set): `out_*[u]` over `src[u−R ..= u+R]`.
-fn row_extrema(
-    z: &[f32],
-    id: &[u16],
-    zmin: &mut [f32],
-    zmax: &mut [f32],
-    idmin: &mut [u16],
-    idmax: &mut [u16],
-) {
-    let w = z.len();
-    zmin.copy_from_slice(z);
-    zmax.copy_from_slice(z);
-    idmin.copy_from_slice(id);
-    idmax.copy_from_slice(id);
-    for k in 1..=REACH_PX.min(w.saturating_sub(1)) {
-        // Neighbour k to the right of u, then k to the left.
-        for u in 0..w - k {
-            zmin[u] = min_f(zmin[u], z[u + k]);
-            zmax[u] = max_f(zmax[u], z[u + k]);
-            idmin[u] = idmin[u].min(id[u + k]);
-            idmax[u] = idmax[u].max(id[u + k]);
+    /// Judges every block of a `width`-wide render (`z_m`, `id`, `cos` row-major): near an
+    /// edge when its grown window fails the smoothness test, or when `wide(min cos θ)` says a
+    /// pixel of it jitters further than [`REACH_PX`] (`wide` must be monotone: true for all
+    /// cos below some value).
+    pub fn mark(
+        &mut self,
+        z_m: &[f32],
+        id: &[u16],
+        cos: &[f32],
+        width: usize,
+        discontinuity: f64,
+        wide: impl Fn(f32) -> bool + Sync,
+    ) {
+        let n = z_m.len();
+        self.near.clear();
+        self.min_cos.clear();
+        self.blocks_x = 0;
+        if width == 0 || n == 0 {
+            return;
         }
-        for u in k..w {
-            zmin[u] = min_f(zmin[u], z[u - k]);
-            zmax[u] = max_f(zmax[u], z[u - k]);
-            idmin[u] = idmin[u].min(id[u - k]);
-            idmax[u] = idmax[u].max(id[u - k]);
-        }
-    }
-}
-
-/// Sets [`NEAR_EDGE`] in `flags` (one byte a pixel, other bits kept) for every pixel whose
-/// window holds more than one id or a depth range above `discontinuity` × its nearest depth.
-pub fn mark_near_edges(
-    z_m: &[f32],
-    id: &[u16],
-    width: usize,
-    discontinuity: f64,
-    scratch: &mut EdgeScratch,
-    flags: &mut [u8],
-) {
-    let n = z_m.len();
-    if width == 0 || n == 0 {
-        return;
-    }
-    let height = n / width;
-    let s = scratch;
-    s.zmin.resize(n, 0.0);
-    s.zmax.resize(n, 0.0);
-    s.idmin.resize(n, 0);
-    s.idmax.resize(n, 0);
-    s.zmin
-        .par_chunks_mut(width)
-        .zip(s.zmax.par_chunks_mut(width))
-        .zip(s.idmin.par_chunks_mut(width))
-        .zip(s.idmax.par_chunks_mut(width))
-        .zip(z_m.par_chunks(width).zip(id.par_chunks(width)))
-        .for_each(|((((a, b), c), d), (zr, ir))| row_extrema(zr, ir, a, b, c, d));
-    let (zmin, zmax, idmin, idmax) = (&s.zmin, &s.zmax, &s.idmin, &s.idmax);
-    flags.par_chunks_mut(width).enumerate().for_each_init(
-        || RowWindow::new(width),
-        |acc, (v, frow)| {
-            let lo = v.saturating_sub(REACH_PX);
-            let hi = (v + REACH_PX).min(height - 1);
-            acc.zmin.copy_from_slice(row_of(zmin, lo, width));
-            acc.zmax.copy_from_slice(row_of(zmax, lo, width));
-            acc.idmin.copy_from_slice(row_of(idmin, lo, width));
-            acc.idmax.copy_from_slice(row_of(idmax, lo, width));
-            for r in lo + 1..=hi {
-                let (a, b) = (row_of(zmin, r, width), row_of(zmax, r, width));
-                let (c, d) = (row_of(idmin, r, width), row_of(idmax, r, width));
-                for u in 0..width {
-                    acc.zmin[u] = min_f(acc.zmin[u], a[u]);
-                    acc.zmax[u] = max_f(acc.zmax[u], b[u]);
-                    acc.idmin[u] = acc.idmin[u].min(c[u]);
-                    acc.idmax[u] = acc.idmax[u].max(d[u]);
+        let height = n / width;
+        let (bw, bh) = (width.div_ceil(BLOCK), height.div_ceil(BLOCK));
+        self.blocks_x = bw;
+        self.near.resize(bw * bh, false);
+        self.min_cos.resize(bw * bh, 1.0);
+        self.near
+            .par_chunks_mut(bw)
+            .zip(self.min_cos.par_chunks_mut(bw))
+            .enumerate()
+            .for_each(|(by, (row, cos_row))| {
+                let v0 = (by * BLOCK).saturating_sub(REACH_PX);
+                let v1 = ((by + 1) * BLOCK + REACH_PX).min(height);
+                for (bx, (out, min_cos)) in row.iter_mut().zip(cos_row.iter_mut()).enumerate() {
+                    let u0 = (bx * BLOCK).saturating_sub(REACH_PX);
+                    let u1 = ((bx + 1) * BLOCK + REACH_PX).min(width);
+                    let first = id[v0 * width + u0];
+                    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                    let mut one_id = true;
+                    for v in v0..v1 {
+                        let zr = &z_m[v * width + u0..v * width + u1];
+                        let ir = &id[v * width + u0..v * width + u1];
+                        for (&z, &i) in zr.iter().zip(ir) {
+                            lo = if z < lo { z } else { lo };
+                            hi = if z > hi { z } else { hi };
+                            one_id &= i == first;
+                        }
+                    }
+                    // Same comparison as the per-pixel jump test, in the same precision: any
+                    // two depths in the window differ by at most hi − lo.
+                    let smooth = one_id && (hi as f64 - lo as f64) <= discontinuity * lo as f64;
+                    let mut c = f32::INFINITY;
+                    for v in by * BLOCK..((by + 1) * BLOCK).min(height) {
+                        let r = v * width;
+                        for &x in &cos[r + bx * BLOCK..r + ((bx + 1) * BLOCK).min(width)] {
+                            c = if x < c { x } else { c };
+                        }
+                    }
+                    *min_cos = c;
+                    *out = !smooth || wide(c);
                 }
-            }
-            for (u, f) in frow.iter_mut().enumerate() {
-                // Same comparison as the per-pixel jump test, in the same precision: any two
-                // depths in the window differ by at most max − min.
-                let (z0, z1) = (acc.zmin[u] as f64, acc.zmax[u] as f64);
-                let smooth = acc.idmin[u] == acc.idmax[u] && z1 - z0 <= discontinuity * z0;
-                *f = (*f & !NEAR_EDGE) | if smooth { 0 } else { NEAR_EDGE };
-            }
-        },
-    );
-}
-
-/// Row `r` of an image `width` wide.
-fn row_of<T>(buf: &[T], r: usize, width: usize) -> &[T] {
-    &buf[r * width..(r + 1) * width]
-}
-
-/// One row's running window extrema (per rayon worker).
-struct RowWindow {
-    zmin: Vec<f32>,
-    zmax: Vec<f32>,
-    idmin: Vec<u16>,
-    idmax: Vec<u16>,
-}
-
-impl RowWindow {
-    fn new(width: usize) -> Self {
-        RowWindow {
-            zmin: vec![0.0; width],
-            zmax: vec![0.0; width],
-            idmin: vec![0; width],
-            idmax: vec![0; width],
-        }
+            });
     }
 }
 
@@ -162,10 +102,11 @@ impl RowWindow {
 mod tests {
     use super::*;
 
-    fn flags_of(z: &[f32], id: &[u16], w: usize) -> Vec<u8> {
-        let mut flags = vec![0u8; z.len()];
-        mark_near_edges(z, id, w, 0.03, &mut EdgeScratch::default(), &mut flags);
-        flags
+    fn blocks_of(z: &[f32], id: &[u16], w: usize) -> EdgeBlocks {
+        let mut b = EdgeBlocks::default();
+        let cos = vec![1.0f32; z.len()];
+        b.mark(z, id, &cos, w, 0.03, |c| c < 0.2);
+        b
     }
 
     #[test]
@@ -173,37 +114,52 @@ mod tests {
         let (w, h) = (40, 30);
         let z: Vec<f32> = (0..w * h).map(|i| 2.0 + 0.001 * (i % w) as f32).collect();
         let id = vec![0u16; w * h];
-        assert!(flags_of(&z, &id, w).iter().all(|&f| f & NEAR_EDGE == 0));
+        let b = blocks_of(&z, &id, w);
+        assert!((0..h).all(|v| (0..w).all(|u| !b.near_edge(u, v))));
     }
 
     #[test]
-    fn a_box_edge_marks_exactly_its_reach() {
+    fn a_box_edge_marks_the_blocks_within_reach() {
         let (w, h) = (40, 30);
         let mut z = vec![2.0f32; w * h];
         let mut id = vec![0u16; w * h];
-        // A box over columns 20.. (nearer, another id).
+        // A box over columns 20.. (nearer, another id): blocks 2 (16..24) holds the edge,
+        // block 1 (8..16) is 4 px away (beyond R = 3), block 3 (24..32) is 4 px inside.
         for v in 0..h {
             for u in 20..w {
                 z[v * w + u] = 1.5;
                 id[v * w + u] = 1;
             }
         }
-        let f = flags_of(&z, &id, w);
+        let b = blocks_of(&z, &id, w);
         for v in 0..h {
             for u in 0..w {
-                let near = (17..=22).contains(&u);
-                assert_eq!(f[v * w + u] & NEAR_EDGE != 0, near, "pixel ({u}, {v})");
+                let near = (16..24).contains(&u);
+                assert_eq!(b.near_edge(u, v), near, "pixel ({u}, {v})");
             }
         }
     }
 
     #[test]
-    fn other_flag_bits_are_kept() {
-        let (w, h) = (10, 10);
-        let z = vec![1.0f32; w * h];
+    fn a_steep_surface_counts_even_when_smooth() {
+        let (w, h) = (16, 16);
+        let z = vec![2.0f32; w * h];
         let id = vec![0u16; w * h];
-        let mut flags = vec![1u8; w * h];
-        mark_near_edges(&z, &id, w, 0.03, &mut EdgeScratch::default(), &mut flags);
-        assert!(flags.iter().all(|&f| f == 1));
+        let mut cos = vec![1.0f32; w * h];
+        cos[9 * w + 12] = 0.1; // one grazing pixel in block (1, 1)
+        let mut b = EdgeBlocks::default();
+        b.mark(&z, &id, &cos, w, 0.03, |c| c < 0.2);
+        assert!(b.near_edge(8, 8) && b.near_edge(15, 15));
+        assert!(!b.near_edge(0, 0) && !b.near_edge(12, 0));
+    }
+
+    #[test]
+    fn a_gradual_depth_ramp_beyond_the_threshold_counts_as_an_edge() {
+        // No single step is a jump, but the window spans more than 3 %.
+        let (w, h) = (16, 8);
+        let z: Vec<f32> = (0..w * h).map(|i| 1.0 + 0.01 * (i % w) as f32).collect();
+        let id = vec![0u16; w * h];
+        let b = blocks_of(&z, &id, w);
+        assert!(b.near_edge(0, 0) && b.near_edge(15, 7));
     }
 }
