@@ -19,7 +19,7 @@ pub const MIN_FLIGHT_HEIGHT_M: f64 = 1.0;
 #[derive(Debug, Clone)]
 pub enum Source {
     /// A dataset scene file (`[path]` at the top level).
-    Scene(DatasetScene),
+    Scene(Box<DatasetScene>),
     /// A scenario file with a depth camera.
     Flight(Box<Scenario>),
 }
@@ -64,7 +64,7 @@ pub fn open_file(file: &Path) -> Result<Source, ExportError> {
         source,
     })?;
     if is_dataset_scene(&text) {
-        return Ok(Source::Scene(scene::parse_scene(file, &text)?));
+        return Ok(Source::Scene(Box::new(scene::parse_scene(file, &text)?)));
     }
     let s = format::parse(file, &text)?;
     if s.file.sensors.depth_camera.is_none() {

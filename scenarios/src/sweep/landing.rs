@@ -5,7 +5,8 @@
 //! own definition of success, so a scene that expects a refusal succeeds by refusing), the
 //! **unsafe-touchdown rate** (the touchdown is on an obstacle or a drop-off, or closer to
 //! one than the clearance: `--clearance`, else the scenario's
-//! `expect.min_obstacle_clearance_m`, else [`DEFAULT_CLEARANCE_M`]), **refusals** (the
+//! `expect.min_obstacle_clearance_m`, else [`DEFAULT_CLEARANCE_M`]; a crash counts as
+//! unsafe too), **refusals** (the
 //! companion found no safe zone in its budget and took its fallback) and the **mean time to
 //! land** (touchdown time over the runs that landed). Runs go through
 //! [`crate::suite::run_loaded`] exactly as `landsim suite` runs them, with the parameter
@@ -167,7 +168,7 @@ pub struct RunRow {
     pub passed: bool,
     /// The companion took its fallback.
     pub refused: bool,
-    /// The touchdown was on or too close to an obstacle.
+    /// The touchdown was on or too close to an obstacle, or the run crashed.
     pub unsafe_touchdown: bool,
     /// Touchdown point [x, y, z], metres.
     pub touchdown_m: Option<[f64; 3]>,
@@ -258,8 +259,10 @@ pub fn companion_scenarios(path: &Path) -> Result<(Vec<Scenario>, Vec<String>), 
 fn row(entry: &suite::Entry, result: Option<&RunResult>, limit: f64) -> RunRow {
     let touchdown = result.and_then(|r| r.touchdown.as_ref());
     let refused = result.is_some_and(|r| r.events.iter().any(|e| e.text.contains(REFUSAL_MARKER)));
-    let unsafe_touchdown =
-        touchdown.is_some_and(|t| t.on_obstacle || t.clearance_m.is_some_and(|c| c < limit));
+    // A crash (a rotor striking an obstacle on the way down, a tip-over) is the unsafe
+    // outcome even when no gear touchdown was recorded.
+    let unsafe_touchdown = entry.outcome == "crashed"
+        || touchdown.is_some_and(|t| t.on_obstacle || t.clearance_m.is_some_and(|c| c < limit));
     let landed = entry.outcome == "landed";
     RunRow {
         scenario: entry.scenario.clone(),

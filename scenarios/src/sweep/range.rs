@@ -153,7 +153,10 @@ mod tests {
                     let last = v[v.len() - 1];
                     prop_assert!(to - last < step + 1e-6);
                 }
-                Err(e) => prop_assert!(matches!(e, RangeError::TooMany { .. })),
+                Err(e) => {
+                    let too_many = matches!(e, RangeError::TooMany { .. });
+                    prop_assert!(too_many, "{}", e);
+                }
             }
         }
     }
