@@ -237,6 +237,18 @@ impl ErrorApplier {
         if w == 0 {
             return;
         }
+        if self.is_clean() {
+            // The ideal preset: depth to millimetres, nothing else to decide per pixel.
+            out_mm
+                .par_chunks_mut(w)
+                .zip(render.z_m.par_chunks(w))
+                .for_each(|(row, zr)| {
+                    for (px, &z) in row.iter_mut().zip(zr) {
+                        *px = if z > 0.0 { self.to_mm(z as f64) } else { 0 };
+                    }
+                });
+            return;
+        }
         self.shadow_mask(render, ctx, &mut scratch.flags);
         if self.model.lateral_jitter.enabled {
             let skip = self.jitter_skip_sigma_px;
@@ -390,7 +402,14 @@ impl ErrorApplier {
         if zq <= 0.0 {
             return 0;
         }
-        let mm = round_fast(zq * 1000.0);
+        self.to_mm(zq)
+    }
+
+    /// A depth in metres as the sensor's millimetre reading (0 outside the range).
+    #[inline]
+    fn to_mm(&self, z_m: f64) -> u16 {
+        let m = &self.model;
+        let mm = round_fast(z_m * 1000.0);
         if m.range.enabled && (mm < m.range.min_m * 1000.0 || mm > m.range.max_m * 1000.0) {
             return 0;
         }
@@ -398,5 +417,17 @@ impl ErrorApplier {
             return 0;
         }
         mm as u16
+    }
+
+    /// Whether every part that changes a pixel's value is off (the range limit may stay).
+    fn is_clean(&self) -> bool {
+        let m = &self.model;
+        !(m.quantisation.enabled
+            || m.axial_noise.enabled
+            || m.lateral_jitter.enabled
+            || m.shadows.enabled
+            || m.grazing.enabled
+            || m.materials.enabled
+            || m.sunlight.enabled)
     }
 }
