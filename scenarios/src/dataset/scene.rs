@@ -301,6 +301,26 @@ mod tests {
         assert_eq!(e.field.as_deref(), Some("world.wind"));
     }
 
+    proptest::proptest! {
+        #[test]
+        fn no_text_panics_the_loader(text in "[\\[\\]a-z_=0-9., \n\"-]{0,200}") {
+            let _ = parse_scene(Path::new("x.toml"), &text);
+        }
+
+        #[test]
+        fn any_numbers_in_the_path_load_or_give_a_located_error(
+            h in -10f64..10.0, p in -100f64..100.0, v in -1f64..2.0, a in -30f64..90.0,
+        ) {
+            let text = format!(
+                "[path]\nwaypoints_m = [[0, 0], [1, 0]]\nheight_m = {h}\npitch_down_deg = {p}\nspeed_mps = {v}\nroll_amplitude_deg = {a}\n"
+            );
+            if let Err(e) = parse_scene(Path::new("x.toml"), &text) {
+                proptest::prop_assert!(e.field.as_deref().is_some_and(|f| f.starts_with("path.")));
+                proptest::prop_assert!(e.at.is_some());
+            }
+        }
+    }
+
     #[test]
     fn rejects_a_pitch_sway_beyond_straight_down() {
         let text = "[path]\nwaypoints_m = [[0, 0], [2, 0]]\npitch_down_deg = 80\npitch_amplitude_deg = 15\n";

@@ -419,6 +419,16 @@ mod tests {
         ));
     }
 
+    proptest::proptest! {
+        #[test]
+        fn any_param_text_parses_or_gives_an_error(text in "[a-z._=0-9:-]{0,40}") {
+            if let Ok((p, v)) = parse_param(&text) {
+                proptest::prop_assert!(KNOWN_PARAMS.contains(&p.name()));
+                proptest::prop_assert!(!v.is_empty());
+            }
+        }
+    }
+
     fn scenario(text: &str) -> Scenario {
         crate::format::parse(Path::new("t.toml"), text).unwrap()
     }

@@ -90,6 +90,15 @@ pub fn parse_methods(list: &str) -> Result<Vec<SweepMethod>, MethodError> {
 mod tests {
     use super::*;
 
+    proptest::proptest! {
+        #[test]
+        fn any_list_parses_to_known_methods_or_an_error(list in "[a-z0-9,-]{0,40}") {
+            if let Ok(m) = parse_methods(&list) {
+                proptest::prop_assert!(m.iter().all(|m| KNOWN.contains(&m.name())));
+            }
+        }
+    }
+
     #[test]
     fn every_known_name_round_trips() {
         for name in KNOWN {
