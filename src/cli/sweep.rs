@@ -21,7 +21,7 @@ pub struct SweepArgs {
     #[arg(long, default_value = "a1,a2,a3,lz,vdisp,ransac")]
     pub methods: String,
     /// Base thresholds T0 to sweep, mm: FROM:TO:STEP.
-    #[arg(long, default_value = "5:150:5", allow_hyphen_values = true)]
+    #[arg(long, default_value = "10:150:10", allow_hyphen_values = true)]
     pub thresholds: String,
     /// Depth growth k of T(z) = max(T0, k z²), mm/m² (0 = a constant threshold, as in the
     /// thesis).

@@ -126,7 +126,8 @@ pub struct Capture {
     pub camera_position_m: [f64; 3],
     /// Rotation optical → world as a unit quaternion [w, x, y, z].
     pub camera_orientation_wxyz: [f64; 4],
-    /// Camera roll about its optical axis, degrees (image rotated clockwise positive).
+    /// Camera roll about its optical axis, degrees, positive when the image's right side
+    /// goes down (0 for a camera looking straight down, where it is undefined).
     pub camera_roll_deg: f64,
     /// Camera pitch below the horizon, degrees (90 = looking straight down).
     pub camera_pitch_down_deg: f64,
