@@ -79,8 +79,8 @@ pub fn run(args: &DatasetArgs) -> anyhow::Result<Verdict> {
     });
     bar.finish_and_clear();
     let summary = summary.map_err(classify)?;
-    for (name, n) in &summary.per_source {
-        let asked = args.frames.unwrap_or(0);
+    for ((name, n), source) in summary.per_source.iter().zip(&sources) {
+        let asked = args.frames.unwrap_or_else(|| source.default_frames());
         let note = if asked > *n {
             format!(" (the flight ended after {n} of {asked})")
         } else {
