@@ -106,6 +106,9 @@ fn line_chart(
                 .map_err(|e| draw_err(path, e))?;
         }
     }
+    if series.is_empty() {
+        return Ok(());
+    }
     chart
         .configure_series_labels()
         .label_font((FONT, 13))
@@ -227,7 +230,9 @@ fn panel_c(
     path: &Path,
     methods: &[(usize, &MethodSweep)],
 ) -> Result<(), PlotError> {
-    let (acc, rms) = frame_series(methods);
+    let (acc, mut rms) = frame_series(methods);
+    // Methods without a curve fit (A1, V-disparity) have no RMS to draw.
+    rms.retain(|s| !s.points.is_empty());
     let n = methods
         .iter()
         .map(|(_, m)| m.frames.len())
@@ -253,7 +258,11 @@ fn panel_c(
         &lower,
         path,
         &Axes {
-            caption: "curve fit RMS per frame",
+            caption: if rms.is_empty() {
+                "curve fit RMS per frame (none: the method reports no fit RMS)"
+            } else {
+                "curve fit RMS per frame"
+            },
             x_desc: "frame",
             y_desc: "fit RMS [mm]",
             x: (0.0, (n - 1.0).max(1.0)),
