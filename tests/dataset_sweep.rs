@@ -475,3 +475,92 @@ fn the_landing_sweep_counts_refusals_and_landings_per_value() {
         .join("runs/companion.max_fit_rms_mm=0.5/small_landing-seed1/result.json")
         .is_file());
 }
+
+#[test]
+fn a_flown_scenario_gives_down_facing_frames_with_the_vehicle_attitude() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("small_landing.toml");
+    std::fs::write(&scene, SMALL_LANDING).unwrap();
+    let out = dir.path().join("frames");
+    let o = landsim(&[
+        "dataset",
+        scene.to_str().unwrap(),
+        "--frames",
+        "4",
+        "--every",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let index = std::fs::read_to_string(out.join("frames.jsonl")).unwrap();
+    let lines: Vec<serde_json::Value> = index
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 4);
+    for (l, path) in lines.iter().zip(dataset::list_frames(&out).unwrap()) {
+        let att = &l["vehicle_attitude_rpy_deg"];
+        let (roll, pitch) = (att[0].as_f64().unwrap(), att[1].as_f64().unwrap());
+        assert!(roll.abs() < 20.0 && pitch.abs() < 20.0, "{att}");
+        // Looking down from under a nearly level vehicle.
+        assert!(l["camera_pitch_down_deg"].as_f64().unwrap() > 65.0, "{l}");
+        let h = l["camera_height_m"].as_f64().unwrap();
+        assert!(h >= 1.0, "frames only from 1 m up: {h}");
+        // Bare floor: the centre pixel's optical-axis depth is the height over the cosine
+        // of the tilt from straight down.
+        let f = dataset::read_frame(&path).unwrap();
+        let tilt = (90.0 - l["camera_pitch_down_deg"].as_f64().unwrap()).to_radians();
+        let z = 1000.0 * h / tilt.cos();
+        let centre = f64::from(f.depth[60 * 160 + 80]);
+        assert!(
+            (centre - z).abs() < 0.03 * z + 10.0,
+            "{centre} mm vs {z:.0} mm"
+        );
+        assert!(f
+            .floor
+            .as_ref()
+            .unwrap()
+            .iter()
+            .all(|&m| m == dataset::MASK_FLOOR));
+    }
+    // lz-attitude sweeps these frames; on forward frames it has no attitude and exits 2.
+    let sw = dir.path().join("sw");
+    let o = landsim(&[
+        "sweep",
+        out.to_str().unwrap(),
+        "--methods",
+        "lz,lz-attitude",
+        "--thresholds",
+        "30:60:30",
+        "--out",
+        sw.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let j = json(&sw.join("sweep.json"));
+    assert!(
+        j["methods"][1]["best_tdr"].as_f64().unwrap() > 0.9,
+        "{}",
+        j["methods"][1]
+    );
+    let smoke = dir.path().join("smoke");
+    let o = landsim(&[
+        "dataset",
+        repo("scenarios/datasets/smoke.toml").to_str().unwrap(),
+        "--frames",
+        "1",
+        "--out",
+        smoke.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = landsim(&[
+        "sweep",
+        smoke.to_str().unwrap(),
+        "--methods",
+        "lz-attitude",
+        "--out",
+        dir.path().join("sw2").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("has no vehicle attitude"), "{}", text(&o));
+}
