@@ -8,7 +8,9 @@ use rayon::prelude::*;
 
 use super::blobs::BlobField;
 use super::edges::{EdgeBlocks, REACH_PX};
-use super::fastmath::{acos_approx, max_abs_table_normal, round_fast, table_normal};
+use super::fastmath::{
+    acos_approx, max_abs_table_normal, normal_table, round_fast, table_normal_in,
+};
 use super::lattice::Lattice;
 use super::noise::{axial_sigma_m, lateral_sigma_px};
 use super::{ErrorModel, ProjectorSide, ShadowMethod};
@@ -62,6 +64,8 @@ struct FrameTables<'a> {
     lateral: &'a [f64],
     /// Per-pixel flags ([`IN_SHADOW`]).
     flags: &'a [u8],
+    /// The standard-normal table.
+    normal: &'static [f32; 4096],
     /// Where jitter may change a pixel.
     edges: &'a EdgeBlocks,
 }
@@ -273,6 +277,7 @@ impl ErrorApplier {
             lattice: lattice.as_ref(),
             lateral: &self.lateral_by_cos,
             flags: &scratch.flags,
+            normal: normal_table(),
             edges: &scratch.edges,
         };
         out_mm.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
@@ -304,8 +309,8 @@ impl ErrorApplier {
         if m.lateral_jitter.enabled && frame.edges.near_edge(u, v) {
             let sigma = frame.lateral_sigma_px(r.cos_incidence[idx]);
             // Bits below the 12 the axial draw uses: independent draws from the same hash.
-            let du = round_fast(sigma * table_normal(hash << 12)) as i64;
-            let dv = round_fast(sigma * table_normal(hash << 24)) as i64;
+            let du = round_fast(sigma * table_normal_in(frame.normal, hash << 12)) as i64;
+            let dv = round_fast(sigma * table_normal_in(frame.normal, hash << 24)) as i64;
             let nu = (u as i64 + du).clamp(0, w as i64 - 1) as usize;
             let nv = (v as i64 + dv).clamp(0, h as i64 - 1) as usize;
             let j = nv * w + nu;
@@ -388,7 +393,7 @@ impl ErrorApplier {
             let mut dq = d;
             if m.axial_noise.enabled {
                 let theta = if cos < 0.5 { acos_approx(cos) } else { 0.0 };
-                dq += lattice.sigma(d, theta) * table_normal(hash);
+                dq += lattice.sigma(d, theta) * table_normal_in(frame.normal, hash);
             }
             return lattice.mm(round_fast(dq) as i64);
         }
@@ -397,7 +402,7 @@ impl ErrorApplier {
         if m.axial_noise.enabled {
             // The angle term only exists above 60° (cos θ < 0.5): skip the arccos below.
             let theta = if cos < 0.5 { acos_approx(cos) } else { 0.0 };
-            zq += axial_sigma_m(&m.axial_noise, z, theta) * table_normal(hash);
+            zq += axial_sigma_m(&m.axial_noise, z, theta) * table_normal_in(frame.normal, hash);
         }
         if zq <= 0.0 {
             return 0;

@@ -79,6 +79,18 @@ pub fn inverse_normal_cdf(p: f64) -> f64 {
     }
 }
 
+/// The 4096-level inverse-CDF table behind [`table_normal`] (fetch it once per frame to keep
+/// the lazy initialisation check out of per-pixel loops).
+pub fn normal_table() -> &'static [f32; LEVELS] {
+    table()
+}
+
+/// [`table_normal`] with the table fetched beforehand ([`normal_table`]).
+#[inline]
+pub fn table_normal_in(table: &[f32; LEVELS], h: u64) -> f64 {
+    table[(h >> 52) as usize] as f64
+}
+
 fn table() -> &'static [f32; LEVELS] {
     static T: OnceLock<Box<[f32; LEVELS]>> = OnceLock::new();
     T.get_or_init(|| {
