@@ -1,7 +1,9 @@
 //! `landsim bench [--json] [--repeats N]`: how fast each part runs on this machine.
 //!
 //! Every figure is the median of `--repeats` timed repetitions after one warm-up, on one
-//! thread. Wall-clock timing lives here and in the criterion benches only — never in tests.
+//! thread, except the scenario library, which is timed once across all cores as `landsim
+//! suite` runs it. Wall-clock timing lives here and in the criterion benches only — never in
+//! tests.
 
 use super::Verdict;
 use anyhow::Context;
@@ -27,6 +29,9 @@ pub struct BenchArgs {
     /// Scenario flown by the closed loop with the camera and the companion.
     #[arg(long, default_value = "scenarios/scenes/desk_edge.toml")]
     pub camera_scenario: PathBuf,
+    /// Scenario library timed as a whole (every scenario × 1 seed, in parallel on all cores).
+    #[arg(long, default_value = "scenarios/scenes")]
+    pub library: PathBuf,
     /// Depth renderer for the camera figures: gpu, cpu or auto.
     #[arg(long, default_value = "auto")]
     pub renderer: String,
@@ -160,6 +165,35 @@ fn closed_loop_direct_rtf(scenario: &Scenario) -> anyhow::Result<f64> {
 fn closed_loop_link_rtf(scenario: &Scenario) -> anyhow::Result<f64> {
     let out = runner::run(scenario, &RunOptions::default())?;
     Ok(out.result.real_time_factor)
+}
+
+/// Wall seconds to fly every scenario of `dir` once (seed index 0), in parallel as
+/// `landsim suite` does, and how many runs that was. Artifacts go to a scratch folder that is
+/// removed afterwards.
+fn library_wall_s(
+    dir: &Path,
+    renderer: sim::kinect::RendererChoice,
+) -> anyhow::Result<(f64, usize)> {
+    use rayon::prelude::*;
+    let files = scenarios::suite::discover(dir)
+        .map_err(|e| super::bad_input(format!("{}: cannot read the folder: {e}", dir.display())))?;
+    let jobs = scenarios::suite::jobs(&files, 1);
+    let out = std::env::temp_dir().join(format!("landsim-bench-library-{}", std::process::id()));
+    let start = Instant::now();
+    let entries: Vec<_> = jobs
+        .par_iter()
+        .map(|job| scenarios::suite::run_job(job, &out, renderer))
+        .collect();
+    let wall = start.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&out);
+    if let Some(bad) = entries.iter().find(|e| !e.passed) {
+        eprintln!(
+            "bench: {} did not pass ({}); the time still counts",
+            bad.scenario,
+            bad.failure.as_deref().unwrap_or("check failed")
+        );
+    }
+    Ok((wall, entries.len()))
 }
 
 /// Milliseconds per depth frame (render + readback + error model) at 640×480, hovering 2 m
@@ -358,6 +392,18 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
         Some(300.0),
         false,
         "VmHWM after the runs above (one scenario at a time)",
+    ));
+    let (library_s, runs) = library_wall_s(&args.library, options.renderer)?;
+    figures.push(figure(
+        "scenario library × 1 seed",
+        library_s,
+        "s wall",
+        Some(120.0),
+        false,
+        format!(
+            "{}: {runs} runs as `landsim suite` runs them, all cores, one timing",
+            args.library.display()
+        ),
     ));
     for (method, target) in [
         (detector::Method::A2, 500.0),
