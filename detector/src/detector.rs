@@ -12,7 +12,7 @@ use crate::result::DetectionResult;
 use crate::roll::RollScorer;
 use crate::rotate::RowMap;
 use crate::vdisparity::VDisparity;
-use crate::verdict::{Components, Reason, Verdict};
+use crate::verdict::{judge, Components};
 use crate::{a3, lz};
 use thiserror::Error;
 
@@ -246,23 +246,7 @@ impl Detector {
             let radius = 0.5 * (cfg.footprint_m + cfg.footprint_margin_m);
             r.landing_point = self.landing.finish(frame, radius);
         }
-        let (verdict, reason) =
-            if r.valid_fraction < cfg.min_valid_fraction || counts.valid < cfg.min_valid_pixels {
-                (Verdict::Unknown, Reason::TooFewReadings)
-            } else if !classified {
-                (Verdict::Unknown, Reason::FitFailed)
-            } else if r
-                .fit_rms_mm
-                .is_some_and(|e| e.is_nan() || e > cfg.max_fit_rms_mm)
-            {
-                (Verdict::Unknown, Reason::FitUntrusted)
-            } else if r.obstacles > 0 {
-                (Verdict::Unsafe, Reason::Obstacle)
-            } else {
-                (Verdict::Safe, Reason::Clear)
-            };
-        r.verdict = verdict;
-        r.reason = reason;
+        (r.verdict, r.reason) = judge(r, cfg, counts.valid, classified);
         &self.result
     }
 }

@@ -42,7 +42,7 @@ use crate::config::DetectorConfig;
 use crate::frame::DepthFrame;
 use crate::result::DetectionResult;
 use crate::rotate::RowMap;
-use crate::verdict::{Components, Reason, Verdict};
+use crate::verdict::{judge, Components};
 use crate::Method;
 use profile::RowProfile;
 use refine::InversePlane;
@@ -315,23 +315,7 @@ impl ForwardDetector {
             r.obstacles = self.components.count;
             r.largest_obstacle_m2 = self.components.largest_m2;
         }
-        let (verdict, reason) =
-            if r.valid_fraction < cfg.min_valid_fraction || counts.valid < cfg.min_valid_pixels {
-                (Verdict::Unknown, Reason::TooFewReadings)
-            } else if !classified {
-                (Verdict::Unknown, Reason::FitFailed)
-            } else if r
-                .fit_rms_mm
-                .is_some_and(|e| e.is_nan() || e > cfg.max_fit_rms_mm)
-            {
-                (Verdict::Unknown, Reason::FitUntrusted)
-            } else if r.obstacles > 0 {
-                (Verdict::Unsafe, Reason::Obstacle)
-            } else {
-                (Verdict::Safe, Reason::Clear)
-            };
-        r.verdict = verdict;
-        r.reason = reason;
+        (r.verdict, r.reason) = judge(&r, cfg, counts.valid, classified);
         r
     }
 

@@ -3,6 +3,7 @@
 use super::*;
 use crate::frame::Intrinsics;
 use crate::mask::{GROUND, OBSTACLE};
+use crate::verdict::Verdict;
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 
