@@ -197,7 +197,7 @@ fn library_wall_s(
 }
 
 /// Milliseconds per depth frame (render + readback + error model) at 640×480, hovering 2 m
-/// over a cluttered floor.
+/// over a cluttered floor: the mean of 60 frames after 5 untimed ones.
 fn kinect_frame_ms(renderer: &str, ideal: bool) -> anyhow::Result<(f64, String)> {
     use sim::scene::{Material, Obstacle, Scene, Shape};
     let mut scene = Scene::default();
@@ -228,12 +228,16 @@ fn kinect_frame_ms(renderer: &str, ideal: bool) -> anyhow::Result<(f64, String)>
         .map_err(|e| anyhow::anyhow!("depth camera: {e}"))?;
     let name = kinect.renderer_name();
     let position = glam::DVec3::new(0.0, 0.0, 2.0);
-    let frames = 20;
-    let start = Instant::now();
-    for k in 0..frames {
+    // Steady state: the first frames pay one-off costs (the software rasteriser compiles its
+    // shaders at the first draw, buffers are first touched), so they are not timed.
+    let (warm_up, frames) = (5, 60);
+    let mut shoot = |k: usize| {
         let attitude = glam::DQuat::from_rotation_x(0.02 * (k as f64).sin());
         kinect.capture_now(position, attitude, k as f64 / 30.0);
-    }
+    };
+    (0..warm_up).for_each(&mut shoot);
+    let start = Instant::now();
+    (warm_up..warm_up + frames).for_each(&mut shoot);
     Ok((1e3 * start.elapsed().as_secs_f64() / frames as f64, name))
 }
 
