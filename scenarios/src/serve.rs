@@ -20,8 +20,7 @@ use crate::link::{VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID};
 use crate::report::{Event, RunResult};
 use crate::runner::trajectory::{self, TrajectorySample, SAMPLE_HZ};
 use crate::runner::{
-    attitude_deg, describe_crash, flight_touchdown, touchdown_report, RunError, VehicleSim,
-    PHYSICS_HZ,
+    describe_crash, flight_touchdown, touchdown_report, RunError, VehicleSim, PHYSICS_HZ,
 };
 use autopilot_shim::endpoint::VehicleEndpoint;
 use autopilot_shim::mavlink::streams::GeoOrigin;
@@ -174,24 +173,6 @@ impl Session {
     }
 }
 
-fn sample(sim: &VehicleSim) -> TrajectorySample {
-    let plant = sim.plant();
-    let truth = plant.truth();
-    let status = sim.autopilot().status();
-    TrajectorySample {
-        time_s: plant.time_s(),
-        position_m: truth.position_m.to_array(),
-        velocity_mps: truth.velocity_mps.to_array(),
-        attitude_deg: attitude_deg(truth.attitude),
-        mode: status.mode.custom_mode(),
-        armed: status.armed,
-        battery_v: plant.battery().voltage_v,
-        target_m: status
-            .target_position
-            .map_or([f64::NAN; 3], |t| t.to_array()),
-    }
-}
-
 /// Serves `scenario` until `stop` is set, `duration_s` of simulated time has passed, or the
 /// vehicle crashes. `ready` is called once the links are open, with their bound addresses
 /// (so a caller that asked for port 0 learns the port).
@@ -233,7 +214,7 @@ pub fn serve(
     loop {
         let tick = sim.plant().tick();
         if tick % STEPS_PER_SAMPLE == 0 {
-            samples.push(sample(&sim));
+            samples.push(sim.sample());
         }
         if stop.load(Ordering::Relaxed) {
             stop_reason = "stopped by the user".into();
@@ -255,7 +236,7 @@ pub fn serve(
             }
         }
     }
-    samples.push(sample(&sim));
+    samples.push(sim.sample());
     let wall_time_s = wall.elapsed().as_secs_f64();
     if let Some(log) = session.tlog.take() {
         let path = log.path().to_path_buf();

@@ -334,24 +334,7 @@ impl Runner {
     }
 
     fn record(&mut self) {
-        let plant = self.sim.plant();
-        let truth = plant.truth();
-        let battery = plant.battery();
-        // Mode and arming straight from the autopilot, not from the 1 Hz heartbeat, so that
-        // timings such as touchdown-to-disarm are exact.
-        let status = self.sim.autopilot().status();
-        self.samples.push(TrajectorySample {
-            time_s: plant.time_s(),
-            position_m: truth.position_m.to_array(),
-            velocity_mps: truth.velocity_mps.to_array(),
-            attitude_deg: attitude_deg(truth.attitude),
-            mode: status.mode.custom_mode(),
-            armed: status.armed,
-            battery_v: battery.voltage_v,
-            target_m: status
-                .target_position
-                .map_or([f64::NAN; 3], |t| t.to_array()),
-        });
+        self.samples.push(self.sim.sample());
     }
 
     /// Advances one physics step (and the control loop and recorder when due). Does nothing

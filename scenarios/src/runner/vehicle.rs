@@ -2,7 +2,8 @@
 //! client attached. The scenario runner, `landsim serve` and the benchmarks all drive this
 //! one loop, so they fly the same physics and the same firmware.
 
-use super::RunError;
+use super::trajectory::TrajectorySample;
+use super::{attitude_deg, RunError};
 use crate::format::{plant_config, Scenario};
 use autopilot_shim::hal::{PositionFix as ApFix, SensorInput};
 use autopilot_shim::Autopilot;
@@ -86,6 +87,26 @@ impl VehicleSim {
     /// Simulated time, seconds.
     pub fn time_s(&self) -> f64 {
         self.plant.time_s()
+    }
+
+    /// The trajectory sample of this instant: truth from the plant; mode, arming and target
+    /// straight from the autopilot, not from the 1 Hz heartbeat, so that timings such as
+    /// touchdown-to-disarm are exact.
+    pub fn sample(&self) -> TrajectorySample {
+        let truth = self.plant.truth();
+        let status = self.autopilot.status();
+        TrajectorySample {
+            time_s: self.plant.time_s(),
+            position_m: truth.position_m.to_array(),
+            velocity_mps: truth.velocity_mps.to_array(),
+            attitude_deg: attitude_deg(truth.attitude),
+            mode: status.mode.custom_mode(),
+            armed: status.armed,
+            battery_v: self.plant.battery().voltage_v,
+            target_m: status
+                .target_position
+                .map_or([f64::NAN; 3], |t| t.to_array()),
+        }
     }
 
     /// Whether the next [`VehicleSim::step`] runs the control loop.
