@@ -225,13 +225,7 @@ impl Detector {
                 obstacle: 0,
             },
         };
-        let total = (w * h).max(1) as f64;
-        r.valid_fraction = counts.valid as f64 / total;
-        r.obstacle_fraction = if counts.valid > 0 {
-            counts.obstacle as f64 / counts.valid as f64
-        } else {
-            0.0
-        };
+        r.set_fractions(&counts, w * h);
 
         let classified = !matches!(model, Model::None);
         if classified {

@@ -72,4 +72,15 @@ impl DetectionResult {
             plane: None,
         }
     }
+
+    /// Sets `valid_fraction` (of all `pixels`) and `obstacle_fraction` (of the valid ones)
+    /// from the classification counts.
+    pub(crate) fn set_fractions(&mut self, counts: &crate::classify::Counts, pixels: usize) {
+        self.valid_fraction = counts.valid as f64 / pixels.max(1) as f64;
+        self.obstacle_fraction = if counts.valid > 0 {
+            counts.obstacle as f64 / counts.valid as f64
+        } else {
+            0.0
+        };
+    }
 }

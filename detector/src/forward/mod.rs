@@ -302,13 +302,7 @@ impl ForwardDetector {
             valid: classify::all_unknown(frame, cfg.max_depth_mm, &mut r.mask),
             obstacle: 0,
         });
-        let total = (w * h).max(1) as f64;
-        r.valid_fraction = counts.valid as f64 / total;
-        r.obstacle_fraction = if counts.valid > 0 {
-            counts.obstacle as f64 / counts.valid as f64
-        } else {
-            0.0
-        };
+        r.set_fractions(&counts, w * h);
         if classified {
             let min = cfg.min_obstacle_m;
             self.components.label(frame, &r.mask, 0.5 * min * min);
