@@ -56,20 +56,4 @@ impl DepthFrame {
         }
         self.depth_mm.iter().filter(|&&d| d != 0).count() as f64 / self.depth_mm.len() as f64
     }
-
-    /// Copies `other`'s contents into `self`, reusing `self`'s buffer.
-    pub fn copy_from(&mut self, other: &DepthFrame) {
-        self.width = other.width;
-        self.height = other.height;
-        self.depth_mm.clear();
-        self.depth_mm.extend_from_slice(&other.depth_mm);
-        self.intrinsics = other.intrinsics;
-        self.frame_index = other.frame_index;
-        self.capture_time_s = other.capture_time_s;
-        self.delivered_time_s = other.delivered_time_s;
-        self.camera_position_m = other.camera_position_m;
-        self.camera_orientation = other.camera_orientation;
-        self.vehicle_attitude_rpy_deg = other.vehicle_attitude_rpy_deg;
-        self.stale = other.stale;
-    }
 }

@@ -110,7 +110,7 @@ pub fn max_abs_table_normal() -> f64 {
 /// Standard normal (4096-level inverse-CDF table) from the top 12 bits of a hash.
 #[inline]
 pub fn table_normal(h: u64) -> f64 {
-    table()[(h >> 52) as usize] as f64
+    table_normal_in(table(), h)
 }
 
 #[cfg(test)]

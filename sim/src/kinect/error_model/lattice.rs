@@ -147,6 +147,15 @@ mod tests {
     }
 
     #[test]
+    fn quantisation_step_at_two_metres() {
+        // Δz = z²/(8·f·b) ≈ 11.5 mm at 2 m.
+        let l = Lattice::new(&ErrorModel::default(), 580.0, 0.075);
+        let n = round_fast(l.steps(2.0)) as i64;
+        let step = i64::from(l.mm(n)) - i64::from(l.mm(n + 1));
+        assert!((step - 11).abs() <= 1, "{step} mm");
+    }
+
+    #[test]
     fn tabulated_sigma_is_close_to_the_direct_one() {
         let model = ErrorModel::default();
         let l = Lattice::new(&model, 580.0, 0.075);

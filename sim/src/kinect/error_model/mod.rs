@@ -23,7 +23,7 @@ mod noise;
 
 pub use apply::{ErrorApplier, ErrorContext, FrameScratch};
 pub use blobs::BlobField;
-pub use noise::{axial_sigma_m, lateral_sigma_px, quantise_depth_m};
+pub use noise::{axial_sigma_m, lateral_sigma_px};
 
 use serde::{Deserialize, Serialize};
 
