@@ -219,3 +219,74 @@ fn kinect_can_move_between_threads() {
     fn assert_send<T: Send>() {}
     assert_send::<Kinect>();
 }
+
+/// The GPU rasterises only obstacles and takes the ground and pits from the shared row caster:
+/// where an obstacle sinks into the ground or stands inside a pit, the nearer surface must
+/// still win, exactly as the ray caster decides it.
+#[test]
+fn obstacles_in_pits_and_sunk_into_the_ground_match_on_both_renderers() {
+    let mut scene = Scene::default();
+    // Half below the ground: only its upper half may show.
+    scene
+        .obstacles
+        .push(boxed([0.5, 0.0, 0.0], [0.4, 0.4, 0.4], [0.0, 0.0, 30.0]));
+    // Standing on the floor of a 0.5 m pit, its top 0.25 m below the ground.
+    scene.pits.push(sim::scene::Pit {
+        name: None,
+        center_m: [-0.4, 0.0],
+        size_m: [0.6, 0.6],
+        depth_m: 0.5,
+        yaw_deg: 0.0,
+    });
+    scene.obstacles.push(boxed(
+        [-0.4, 0.0, -0.375],
+        [0.2, 0.2, 0.25],
+        [0.0, 0.0, 0.0],
+    ));
+    let cfg = KinectConfig::ideal();
+    let mut g = gpu(&scene, &cfg, 1);
+    let mut c = cpu(&scene, &cfg, 1);
+    let centre = (cfg.height as usize / 2) * cfg.width as usize + cfg.width as usize / 2;
+    for k in [&mut g, &mut c] {
+        // Straight above the box in the pit: its top, 2 m + 0.25 m below the camera.
+        let (d, ids) = shot(k, DVec3::new(-0.4, 0.0, 2.05), att(0.0, 0.0, 0.0));
+        assert_eq!(object_id::obstacle_index(ids[centre]), Some(1));
+        assert_eq!(d[centre], 2250);
+        // Straight above the sunk box: its top at 0.2 m.
+        let (d, ids) = shot(k, DVec3::new(0.5, 0.0, 2.05), att(0.0, 0.0, 0.0));
+        assert_eq!(object_id::obstacle_index(ids[centre]), Some(0));
+        assert_eq!(d[centre], 1800);
+    }
+    for (pos, q) in [
+        (DVec3::new(0.1, 0.0, 1.6), att(0.0, 0.0, 0.0)),
+        (DVec3::new(0.1, 0.2, 1.2), att(12.0, -20.0, 70.0)),
+        (DVec3::new(0.1, -0.1, 2.4), att(-25.0, 15.0, 200.0)),
+    ] {
+        let (dg, ig) = shot(&mut g, pos, q);
+        let (dc, ic) = shot(&mut c, pos, q);
+        let n = dg.len();
+        let both: Vec<usize> = (0..n).filter(|&i| dg[i] != 0 && dc[i] != 0).collect();
+        let close = both
+            .iter()
+            .filter(|&&i| (dg[i] as i32 - dc[i] as i32).abs() <= 2)
+            .count();
+        let ids_equal = (0..n).filter(|&i| ig[i] == ic[i]).count();
+        // The renderers share the ground to the bit, so they may only differ on obstacle
+        // silhouettes: a tighter bound than the cluttered scene's. A merge that let the buried
+        // half of the sunk box through the ground breaks it (≈ 0.6 % of pixels at the slant
+        // views).
+        assert!(both.len() > n * 9 / 10, "valid on both: {}", both.len());
+        assert!(
+            close as f64 >= 0.999 * both.len() as f64,
+            "depth agreement {close}"
+        );
+        assert!(
+            ids_equal as f64 >= 0.999 * n as f64,
+            "id agreement {ids_equal}"
+        );
+        let sunk = (0..n)
+            .filter(|&i| object_id::obstacle_index(ic[i]) == Some(0))
+            .count();
+        assert!(sunk > 1_000, "sunk box in view: {sunk} px");
+    }
+}

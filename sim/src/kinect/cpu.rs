@@ -1,13 +1,14 @@
-//! The CPU reference renderer: one analytic ray cast per pixel ([`RayScene`]), parallel over
-//! rows with rayon. It is the oracle for the GPU path and the fallback without Vulkan.
+//! The CPU reference renderer: the ground row by row ([`super::ground`]), then one analytic
+//! ray cast per pixel against the obstacles nearer than it ([`RayScene`]), parallel over rows
+//! with rayon. It is the oracle for the GPU path and the fallback without Vulkan.
 
-use glam::DVec3;
 use rayon::prelude::*;
 
 use super::camera::{CameraPose, Intrinsics};
-use super::raycast::RayScene;
+use super::ground::RowOut;
+use super::raycast::{RayScene, FAR_M};
 use super::render::RenderOutput;
-use crate::scene::{object_id, Scene};
+use crate::scene::Scene;
 
 /// Ray-casting renderer.
 #[derive(Debug, Clone)]
@@ -36,42 +37,73 @@ impl CpuRenderer {
         if w == 0 {
             return;
         }
-        let rot = pose.rotation();
-        let o = pose.position_m;
         out.z_m
             .par_chunks_mut(w)
             .zip(out.id.par_chunks_mut(w))
             .zip(out.cos_incidence.par_chunks_mut(w))
             .enumerate()
-            .for_each(|(v, ((zr, ir), cr))| {
-                for u in 0..w {
-                    let d = rot * k.ray(u as f64, v as f64);
-                    match self.scene.cast(o, d) {
-                        Some(h) => {
-                            zr[u] = h.t as f32;
-                            ir[u] = h.id;
-                            cr[u] = (h.normal.dot(d).abs() / d.length()) as f32;
-                        }
-                        None => {
-                            zr[u] = 0.0;
-                            ir[u] = object_id::NONE;
-                            cr[u] = 0.0;
-                        }
-                    }
-                }
+            .for_each(|(v, ((z_m, id), cos_incidence))| {
+                self.render_row(
+                    pose,
+                    k,
+                    v,
+                    RowOut {
+                        z_m,
+                        id,
+                        cos_incidence,
+                    },
+                );
             });
         if let Some(off) = projector_offset_m {
             let p = pose.shifted_along_x(off);
-            let po: DVec3 = p.position_m;
             out.projector_z_m
                 .par_chunks_mut(w)
                 .enumerate()
-                .for_each(|(v, zr)| {
-                    for (u, z) in zr.iter_mut().enumerate() {
-                        let d = rot * k.ray(u as f64, v as f64);
-                        *z = self.scene.cast(po, d).map_or(0.0, |h| h.t as f32);
-                    }
-                });
+                .for_each_init(
+                    || (vec![0u16; w], vec![0.0f32; w]),
+                    |(id, cos_incidence), (v, z_m)| {
+                        self.render_row(
+                            &p,
+                            k,
+                            v,
+                            RowOut {
+                                z_m,
+                                id,
+                                cos_incidence,
+                            },
+                        );
+                    },
+                );
+        }
+    }
+
+    /// Row `v` of the view from `pose`: the ground, then any obstacle nearer than it.
+    fn render_row(&self, pose: &CameraPose, k: &Intrinsics, v: usize, out: RowOut<'_>) {
+        let RowOut {
+            z_m,
+            id,
+            cos_incidence,
+        } = out;
+        self.scene.ground().cast_row(
+            pose,
+            k,
+            v,
+            RowOut {
+                z_m,
+                id,
+                cos_incidence,
+            },
+        );
+        let rot = pose.rotation();
+        let o = pose.position_m;
+        for u in 0..z_m.len() {
+            let d = rot * k.ray(u as f64, v as f64);
+            let t_max = if z_m[u] > 0.0 { z_m[u] as f64 } else { FAR_M };
+            if let Some(h) = self.scene.cast_obstacles(o, d, t_max) {
+                z_m[u] = h.t as f32;
+                id[u] = h.id;
+                cos_incidence[u] = (h.normal.dot(d).abs() / d.length()) as f32;
+            }
         }
     }
 }

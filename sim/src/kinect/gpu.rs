@@ -1,29 +1,35 @@
 //! The headless wgpu depth renderer.
 //!
-//! Once: the scene is tessellated ([`super::mesh`]) into one vertex buffer; pits go to a
-//! storage buffer for the ground's discard test. Per frame: the ground quad under the camera
-//! is rewritten (6 vertices), one depth pass renders the camera view into an `Rg32Uint`
+//! Once: the scene's obstacles are tessellated ([`super::mesh`]) into one vertex buffer. Per
+//! frame: one depth pass rasterises the obstacles of the camera view into an `Rg32Uint`
 //! target (depth bits; id and |cos θ| packed) and, for the `projector_view` shadow method, a
-//! second pass renders the projector view into an `R32Float` target; both are copied into reused mappable buffers and read back into
-//! the caller's reused [`RenderOutput`]. Nothing is allocated per frame except wgpu's own
-//! command bookkeeping.
+//! second pass those of the projector view into an `R32Float` target; both are copied into
+//! reused mappable buffers. While the rasteriser works, the ground and pits of each view are
+//! cast row by row on the CPU ([`super::ground`], the same code as the CPU renderer's); after
+//! readback each pixel keeps the nearer of its obstacle fragment and the ground. The result
+//! lands in the caller's reused [`RenderOutput`]. Nothing is allocated per frame except
+//! wgpu's own command bookkeeping.
+//!
+//! Why the ground is not rasterised: it covers nearly every pixel, and on a software adapter
+//! (lavapipe) shading it cost more than the obstacles, the readback and the unpack together,
+//! while the row formula is a few operations a pixel and runs beside the rasteriser. On a
+//! real GPU the pass is cheap either way; one code path keeps the renderers identical on the
+//! ground.
 //!
 //! Adapters: any non-GL backend (Vulkan, Metal, DX12). The GL/llvmpipe backend rejects
 //! float render targets, so it is not asked; on Linux without a GPU, Mesa's lavapipe
 //! (`mesa-vulkan-drivers` + `libvulkan1`) is a Vulkan adapter and works.
 
-use glam::{DMat3, DVec3};
+use glam::DMat3;
 use rayon::prelude::*;
 
 use super::camera::{CameraPose, Intrinsics};
-use super::mesh::{GpuVertex, SceneMesh, KIND_GROUND};
+use super::ground::{GroundCaster, RowOut};
+use super::mesh::{GpuVertex, SceneMesh};
 use super::raycast::{FAR_M, NEAR_M};
 use super::render::RenderOutput;
 use super::KinectError;
 use crate::scene::{object_id, Scene};
-
-/// Half-size of the per-frame ground quad, metres (covers everything nearer than [`FAR_M`]).
-const GROUND_HALF_M: f64 = 4.0 * FAR_M;
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -31,15 +37,6 @@ struct ViewUniform {
     world_to_cam: [[f32; 4]; 4],
     k: [f32; 4],
     size: [f32; 4],
-    ground: [f32; 4],
-    counts: [u32; 4],
-}
-
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct PitUniform {
-    c_h: [f32; 4],
-    cs: [f32; 4],
 }
 
 struct Target {
@@ -59,16 +56,15 @@ pub struct GpuRenderer {
     queue: wgpu::Queue,
     camera_pipeline: wgpu::RenderPipeline,
     projector_pipeline: wgpu::RenderPipeline,
-    vertices: wgpu::Buffer,
+    /// The obstacles' triangles; `None` when there are no obstacles (nothing to rasterise).
+    vertices: Option<wgpu::Buffer>,
     vertex_count: u32,
     camera: Target,
     projector: Target,
     width: u32,
     height: u32,
     intrinsics: Intrinsics,
-    ground_normal: DVec3,
-    slope: (f64, f64),
-    pit_count: u32,
+    ground: GroundCaster,
     name: String,
 }
 
@@ -88,7 +84,6 @@ struct TargetSpec<'a> {
 fn make_target(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
-    pits: &wgpu::Buffer,
     spec: TargetSpec<'_>,
 ) -> Target {
     let TargetSpec {
@@ -140,16 +135,10 @@ fn make_target(
     let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some(label),
         layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: pits.as_entire_binding(),
-            },
-        ],
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniform.as_entire_binding(),
+        }],
     });
     Target {
         color_view: color.create_view(&wgpu::TextureViewDescriptor::default()),
@@ -221,36 +210,23 @@ impl GpuRenderer {
         });
         let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("kinect view"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
                 },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: true },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-            ],
+                count: None,
+            }],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("kinect"),
             bind_group_layouts: &[Some(&bgl)],
             immediate_size: 0,
         });
-        let attrs =
-            wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32, 2 => Float32x3, 3 => Uint32];
+        let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32, 2 => Float32x3];
         let vlayout = wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<GpuVertex>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
@@ -297,57 +273,19 @@ impl GpuRenderer {
         let projector_pipeline = make_pipeline("fs_projector", wgpu::TextureFormat::R32Float);
 
         let mesh = SceneMesh::build(scene);
-        let mut verts = vec![
-            GpuVertex {
-                position: [0.0; 3],
-                id: 0,
-                normal: [0.0, 0.0, 1.0],
-                kind: KIND_GROUND,
-            };
-            6
-        ];
-        verts.extend_from_slice(&mesh.vertices);
-        let vertices = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("kinect vertices"),
-            size: (verts.len() * std::mem::size_of::<GpuVertex>()) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        queue.write_buffer(&vertices, 0, bytemuck::cast_slice(&verts));
-        let mut pit_data: Vec<PitUniform> = scene
-            .pits
-            .iter()
-            .map(|p| {
-                let (s, c) = p.yaw_deg.to_radians().sin_cos();
-                PitUniform {
-                    c_h: [
-                        p.center_m[0] as f32,
-                        p.center_m[1] as f32,
-                        (0.5 * p.size_m[0]) as f32,
-                        (0.5 * p.size_m[1]) as f32,
-                    ],
-                    cs: [c as f32, s as f32, 0.0, 0.0],
-                }
-            })
-            .collect();
-        let pit_count = pit_data.len() as u32;
-        if pit_data.is_empty() {
-            pit_data.push(PitUniform {
-                c_h: [0.0; 4],
-                cs: [0.0; 4],
+        let vertices = (!mesh.vertices.is_empty()).then(|| {
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("kinect vertices"),
+                size: std::mem::size_of_val(mesh.vertices.as_slice()) as u64,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
             });
-        }
-        let pits = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("kinect pits"),
-            size: (pit_data.len() * std::mem::size_of::<PitUniform>()) as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
+            queue.write_buffer(&buffer, 0, bytemuck::cast_slice(&mesh.vertices));
+            buffer
         });
-        queue.write_buffer(&pits, 0, bytemuck::cast_slice(&pit_data));
         let camera = make_target(
             &device,
             &bgl,
-            &pits,
             TargetSpec {
                 width,
                 height,
@@ -359,7 +297,6 @@ impl GpuRenderer {
         let projector = make_target(
             &device,
             &bgl,
-            &pits,
             TargetSpec {
                 width,
                 height,
@@ -368,22 +305,19 @@ impl GpuRenderer {
                 label: "kinect projector",
             },
         );
-        let g = &scene.ground;
         Ok(GpuRenderer {
             device,
             queue,
             camera_pipeline,
             projector_pipeline,
-            vertex_count: verts.len() as u32,
+            vertex_count: mesh.vertices.len() as u32,
             vertices,
             camera,
             projector,
             width,
             height,
             intrinsics,
-            ground_normal: DVec3::from_array(g.normal()),
-            slope: (g.slope_deg, g.slope_direction_deg),
-            pit_count,
+            ground: GroundCaster::new(scene),
             name: format!("gpu ({}, {:?})", info.name, info.backend),
         })
     }
@@ -405,8 +339,6 @@ impl GpuRenderer {
         )
         .as_mat4()
         .to_cols_array_2d();
-        let n_cam = r * self.ground_normal;
-        let nc = -self.ground_normal.dot(pose.position_m);
         let k = &self.intrinsics;
         ViewUniform {
             world_to_cam: m,
@@ -417,35 +349,7 @@ impl GpuRenderer {
                 NEAR_M as f32,
                 FAR_M as f32,
             ],
-            ground: [n_cam.x as f32, n_cam.y as f32, n_cam.z as f32, nc as f32],
-            counts: [self.pit_count, 0, 0, 0],
         }
-    }
-
-    fn ground_quad(&self, pose: &CameraPose) -> [GpuVertex; 6] {
-        let c = pose.position_m;
-        let g = crate::scene::Ground {
-            slope_deg: self.slope.0,
-            slope_direction_deg: self.slope.1,
-            ..Default::default()
-        };
-        let corner = |sx: f64, sy: f64| {
-            let x = c.x + sx * GROUND_HALF_M;
-            let y = c.y + sy * GROUND_HALF_M;
-            GpuVertex {
-                position: [x as f32, y as f32, g.height_at(x, y) as f32],
-                id: object_id::GROUND as u32,
-                normal: self.ground_normal.as_vec3().to_array(),
-                kind: KIND_GROUND,
-            }
-        };
-        let (a, b, cc, d) = (
-            corner(-1., -1.),
-            corner(1., -1.),
-            corner(1., 1.),
-            corner(-1., 1.),
-        );
-        [a, b, cc, a, cc, d]
     }
 
     fn pass(
@@ -478,10 +382,12 @@ impl GpuRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        rp.set_pipeline(pipeline);
-        rp.set_bind_group(0, &target.bind_group, &[]);
-        rp.set_vertex_buffer(0, self.vertices.slice(..));
-        rp.draw(0..self.vertex_count, 0..1);
+        if let Some(vertices) = &self.vertices {
+            rp.set_pipeline(pipeline);
+            rp.set_bind_group(0, &target.bind_group, &[]);
+            rp.set_vertex_buffer(0, vertices.slice(..));
+            rp.draw(0..self.vertex_count, 0..1);
+        }
     }
 
     fn copy_out(&self, encoder: &mut wgpu::CommandEncoder, target: &Target) {
@@ -522,17 +428,17 @@ impl GpuRenderer {
                 out.width, out.height, self.width, self.height
             )));
         }
-        self.queue.write_buffer(
-            &self.vertices,
-            0,
-            bytemuck::cast_slice(&self.ground_quad(pose)),
-        );
+        let proj_pose = projector_offset_m.map(|o| pose.shifted_along_x(o));
+        if self.vertices.is_none() {
+            // Nothing but ground: no fragment could change a pixel.
+            self.cast_ground(pose, proj_pose.as_ref(), out);
+            return Ok(());
+        }
         self.queue.write_buffer(
             &self.camera.uniform,
             0,
             bytemuck::bytes_of(&self.view_uniform(pose)),
         );
-        let proj_pose = projector_offset_m.map(|o| pose.shifted_along_x(o));
         if let Some(p) = &proj_pose {
             self.queue.write_buffer(
                 &self.projector.uniform,
@@ -568,7 +474,6 @@ impl GpuRenderer {
             self.copy_out(&mut encoder, &self.projector);
         }
         self.queue.submit(Some(encoder.finish()));
-
         let cam_slice = self.camera.readback.slice(..);
         cam_slice.map_async(wgpu::MapMode::Read, |_| {});
         if proj_pose.is_some() {
@@ -577,6 +482,8 @@ impl GpuRenderer {
                 .slice(..)
                 .map_async(wgpu::MapMode::Read, |_| {});
         }
+        // The ground does not depend on the obstacles: cast it while the rasteriser works.
+        self.cast_ground(pose, proj_pose.as_ref(), out);
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(gpu_err)?;
@@ -596,15 +503,11 @@ impl GpuRenderer {
                         bytemuck::cast_slice(&bytes[v * row_bytes..v * row_bytes + w * bpp]);
                     for u in 0..w {
                         let z = f32::from_bits(row[2 * u]);
-                        let packed = row[2 * u + 1];
-                        if z > 0.0 && z.is_finite() {
+                        if nearer(z, zr[u]) {
+                            let packed = row[2 * u + 1];
                             zr[u] = z;
                             ir[u] = (packed & 0xffff) as u16;
                             cr[u] = (packed >> 16) as f32 * (1.0 / 65535.0);
-                        } else {
-                            zr[u] = 0.0;
-                            ir[u] = object_id::NONE;
-                            cr[u] = 0.0;
                         }
                     }
                 });
@@ -619,14 +522,78 @@ impl GpuRenderer {
                     .get_mapped_range()
                     .map_err(gpu_err)?;
                 let row_bytes = self.projector.padded_row as usize;
-                for v in 0..self.height as usize {
-                    let row: &[f32] =
-                        bytemuck::cast_slice(&data[v * row_bytes..v * row_bytes + w * 4]);
-                    out.projector_z_m[v * w..(v + 1) * w].copy_from_slice(row);
-                }
+                let bytes: &[u8] = &data;
+                out.projector_z_m
+                    .par_chunks_mut(w)
+                    .enumerate()
+                    .for_each(|(v, zr)| {
+                        let row: &[f32] =
+                            bytemuck::cast_slice(&bytes[v * row_bytes..v * row_bytes + w * 4]);
+                        for (z, &zf) in zr.iter_mut().zip(row) {
+                            if nearer(zf, *z) {
+                                *z = zf;
+                            }
+                        }
+                    });
             }
             self.projector.readback.unmap();
         }
         Ok(())
     }
+
+    /// The ground and pits of the camera view (and of the projector view, when given) into
+    /// `out`, row by row.
+    fn cast_ground(
+        &self,
+        pose: &CameraPose,
+        projector: Option<&CameraPose>,
+        out: &mut RenderOutput,
+    ) {
+        let w = self.width as usize;
+        let k = &self.intrinsics;
+        out.z_m
+            .par_chunks_mut(w)
+            .zip(out.id.par_chunks_mut(w))
+            .zip(out.cos_incidence.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(v, ((z_m, id), cos_incidence))| {
+                self.ground.cast_row(
+                    pose,
+                    k,
+                    v,
+                    RowOut {
+                        z_m,
+                        id,
+                        cos_incidence,
+                    },
+                );
+            });
+        if let Some(p) = projector {
+            out.projector_z_m
+                .par_chunks_mut(w)
+                .enumerate()
+                .for_each_init(
+                    || (vec![0u16; w], vec![0.0f32; w]),
+                    |(id, cos_incidence), (v, z_m)| {
+                        self.ground.cast_row(
+                            p,
+                            k,
+                            v,
+                            RowOut {
+                                z_m,
+                                id,
+                                cos_incidence,
+                            },
+                        );
+                    },
+                );
+        }
+    }
+}
+
+/// Whether an obstacle fragment at depth `fragment` (0 or non-finite: none) hides the ground
+/// reading `ground` (0: none).
+#[inline]
+fn nearer(fragment: f32, ground: f32) -> bool {
+    fragment > 0.0 && fragment.is_finite() && (ground == 0.0 || fragment < ground)
 }

@@ -1,10 +1,9 @@
 //! Tessellation of the scene into triangles with object ids, for the GPU rasteriser (done
 //! once per scene).
 //!
-//! Obstacles and pits become triangle lists in world coordinates. The infinite ground is not
-//! here: the GPU renderer draws it as a large quad centred under the camera each frame, and
-//! computes its depth analytically per fragment (exact on a plane), discarding fragments that
-//! fall inside a pit's footprint. Curved surfaces use enough segments that the chord's sagitta
+//! Obstacles become triangle lists in world coordinates. The ground and pits are not here:
+//! they are cast analytically per row ([`super::ground`]) and merged with the rasterised
+//! obstacles after readback. Curved surfaces use enough segments that the chord's sagitta
 //! stays below [`MAX_SAGITTA_M`], with per-vertex radial normals.
 
 use glam::{DMat3, DVec3};
@@ -14,12 +13,7 @@ use crate::scene::{object_id, Scene, Shape};
 /// Largest deviation of a tessellated curved surface from the true one, metres.
 pub const MAX_SAGITTA_M: f64 = 0.0005;
 
-/// Surface kind flag of a vertex: an ordinary surface.
-pub const KIND_SURFACE: u32 = 0;
-/// Surface kind flag of a vertex: the ground plane (analytic depth, pit discard).
-pub const KIND_GROUND: u32 = 1;
-
-/// One GPU vertex (32 bytes).
+/// One GPU vertex (28 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuVertex {
@@ -29,8 +23,6 @@ pub struct GpuVertex {
     pub id: u32,
     /// World normal (unit).
     pub normal: [f32; 3],
-    /// [`KIND_SURFACE`] or [`KIND_GROUND`].
-    pub kind: u32,
 }
 
 /// A triangle list: every three vertices form one triangle.
@@ -62,7 +54,6 @@ impl Builder<'_> {
             position: w.as_vec3().to_array(),
             id: self.id,
             normal: nw.as_vec3().to_array(),
-            kind: KIND_SURFACE,
         });
     }
 
@@ -128,7 +119,7 @@ fn mat_from_rows(r: [[f64; 3]; 3]) -> DMat3 {
 }
 
 impl SceneMesh {
-    /// Tessellates every obstacle and pit of `scene`.
+    /// Tessellates every obstacle of `scene`.
     pub fn build(scene: &Scene) -> Self {
         let mut out = Vec::new();
         for (i, o) in scene.obstacles.iter().enumerate() {
@@ -229,47 +220,6 @@ impl SceneMesh {
                     }
                 }
             }
-        }
-        for pit in &scene.pits {
-            let mut b = Builder {
-                out: &mut out,
-                center: DVec3::new(pit.center_m[0], pit.center_m[1], -0.5 * pit.depth_m),
-                rot: DMat3::from_rotation_z(pit.yaw_deg.to_radians()),
-                id: object_id::DROP_OFF as u32,
-            };
-            let h = DVec3::new(0.5 * pit.size_m[0], 0.5 * pit.size_m[1], 0.5 * pit.depth_m);
-            let p = |x: f64, y: f64, z: f64| DVec3::new(x * h.x, y * h.y, z * h.z);
-            // Floor and four walls (no top); normals point into the pit.
-            b.quad_flat(
-                p(-1., -1., -1.),
-                p(1., -1., -1.),
-                p(1., 1., -1.),
-                p(-1., 1., -1.),
-            );
-            b.quad_flat(
-                p(1., -1., -1.),
-                p(1., -1., 1.),
-                p(1., 1., 1.),
-                p(1., 1., -1.),
-            );
-            b.quad_flat(
-                p(-1., -1., -1.),
-                p(-1., 1., -1.),
-                p(-1., 1., 1.),
-                p(-1., -1., 1.),
-            );
-            b.quad_flat(
-                p(-1., 1., -1.),
-                p(1., 1., -1.),
-                p(1., 1., 1.),
-                p(-1., 1., 1.),
-            );
-            b.quad_flat(
-                p(-1., -1., -1.),
-                p(-1., -1., 1.),
-                p(1., -1., 1.),
-                p(1., -1., -1.),
-            );
         }
         SceneMesh { vertices: out }
     }

@@ -40,6 +40,7 @@ pub mod error_model;
 pub mod faults;
 pub mod frame;
 pub mod gpu;
+pub mod ground;
 pub mod mesh;
 pub mod output;
 pub mod raycast;

@@ -5,14 +5,12 @@
 //! analytic depth. Rays are `origin + t·dir` with `dir` scaled so that its optical-z component
 //! is 1: the ray parameter `t` *is* the Kinect depth.
 //!
-//! Only surfaces facing the ray count for the ground (the camera is above it); obstacles are
-//! solid and seen from outside (a camera inside an obstacle sees its far wall). A pit is the
-//! inside of a box below a level ground: a ray that meets the ground inside a pit's footprint
-//! continues to the pit's floor or one of its walls. Overlapping pits are treated one at a time
-//! (the first pit in file order whose footprint contains the ground point).
+//! The ground and pits are cast by [`GroundCaster`]; obstacles are solid and seen from outside
+//! (a camera inside an obstacle sees its far wall).
 
 use glam::{DMat3, DVec3};
 
+use super::ground::GroundCaster;
 use crate::scene::{object_id, Material, Scene, Shape};
 
 /// Nearest depth any renderer reports; closer surfaces are clipped (matches the GPU near plane).
@@ -59,19 +57,10 @@ struct Prim {
     kind: Kind,
 }
 
-#[derive(Debug, Clone)]
-struct PitBox {
-    center: DVec3,
-    inv: DMat3,
-    rot: DMat3,
-    half: DVec3,
-}
-
 /// The scene prepared for ray casting (done once).
 #[derive(Debug, Clone)]
 pub struct RayScene {
-    ground_normal: DVec3,
-    pits: Vec<PitBox>,
+    ground: GroundCaster,
     prims: Vec<Prim>,
 }
 
@@ -83,27 +72,9 @@ fn mat_from_rows(r: [[f64; 3]; 3]) -> DMat3 {
     )
 }
 
-fn yaw_mat(yaw_deg: f64) -> DMat3 {
-    DMat3::from_rotation_z(yaw_deg.to_radians())
-}
-
 impl RayScene {
     /// Prepares `scene` (assumed valid, see [`Scene::validate`]).
     pub fn new(scene: &Scene) -> Self {
-        let n = scene.ground.normal();
-        let pits = scene
-            .pits
-            .iter()
-            .map(|p| {
-                let rot = yaw_mat(p.yaw_deg);
-                PitBox {
-                    center: DVec3::new(p.center_m[0], p.center_m[1], -0.5 * p.depth_m),
-                    inv: rot.transpose(),
-                    rot,
-                    half: DVec3::new(0.5 * p.size_m[0], 0.5 * p.size_m[1], 0.5 * p.depth_m),
-                }
-            })
-            .collect();
         let prims = scene
             .obstacles
             .iter()
@@ -181,16 +152,26 @@ impl RayScene {
             })
             .collect();
         RayScene {
-            ground_normal: DVec3::from_array(n),
-            pits,
+            ground: GroundCaster::new(scene),
             prims,
         }
     }
 
+    /// The ground and pits of the scene.
+    pub fn ground(&self) -> &GroundCaster {
+        &self.ground
+    }
+
     /// The nearest surface along `o + t·d` with `NEAR_M ≤ t ≤ FAR_M`, if any.
     pub fn cast(&self, o: DVec3, d: DVec3) -> Option<Hit> {
-        let mut best = self.cast_ground(o, d);
-        let mut t_max = best.map_or(FAR_M, |h| h.t);
+        let ground = self.ground.cast(o, d);
+        self.cast_obstacles(o, d, ground.map_or(FAR_M, |h| h.t))
+            .or(ground)
+    }
+
+    /// The nearest obstacle along `o + t·d` with `NEAR_M ≤ t ≤ t_max`, if any.
+    pub fn cast_obstacles(&self, o: DVec3, d: DVec3, mut t_max: f64) -> Option<Hit> {
+        let mut best = None;
         for p in &self.prims {
             if !sphere_may_hit(p.center, p.bound, o, d, t_max) {
                 continue;
@@ -205,76 +186,6 @@ impl RayScene {
             }
         }
         best
-    }
-
-    fn cast_ground(&self, o: DVec3, d: DVec3) -> Option<Hit> {
-        let n = self.ground_normal;
-        let nd = n.dot(d);
-        let no = n.dot(o);
-        if nd < 0.0 && no > 0.0 {
-            let t = -no / nd;
-            let p = o + d * t;
-            for pit in &self.pits {
-                let l = pit.inv * (p - pit.center);
-                if l.x.abs() <= pit.half.x && l.y.abs() <= pit.half.y {
-                    return pit.exit(o, d).filter(|h| (NEAR_M..=FAR_M).contains(&h.t));
-                }
-            }
-            if (NEAR_M..=FAR_M).contains(&t) {
-                return Some(Hit {
-                    t,
-                    normal: n,
-                    id: object_id::GROUND,
-                });
-            }
-            return None;
-        }
-        // Camera below ground level: only a pit can be seen (from inside it).
-        for pit in &self.pits {
-            let l = pit.inv * (o - pit.center);
-            if l.abs().cmple(pit.half).all() {
-                return pit.exit(o, d).filter(|h| (NEAR_M..=FAR_M).contains(&h.t));
-            }
-        }
-        None
-    }
-}
-
-impl PitBox {
-    /// Where a ray inside the pit box leaves it (floor or a wall), with the inward normal.
-    fn exit(&self, o: DVec3, d: DVec3) -> Option<Hit> {
-        let lo = self.inv * (o - self.center);
-        let ld = self.inv * d;
-        let mut t_exit = f64::INFINITY;
-        let mut n_exit = DVec3::Z;
-        for axis in 0..3 {
-            let dv = ld[axis];
-            if dv.abs() < 1e-300 {
-                continue;
-            }
-            let bound = if dv > 0.0 {
-                self.half[axis]
-            } else {
-                -self.half[axis]
-            };
-            let t = (bound - lo[axis]) / dv;
-            if t < t_exit {
-                t_exit = t;
-                let mut n = DVec3::ZERO;
-                n[axis] = -dv.signum();
-                n_exit = n;
-            }
-        }
-        // Leaving through the open top means the ray never entered (it cannot happen for a
-        // ray that crossed the ground plane inside the footprint going down).
-        if !t_exit.is_finite() || n_exit.z < -0.5 {
-            return None;
-        }
-        Some(Hit {
-            t: t_exit,
-            normal: self.rot * n_exit,
-            id: object_id::DROP_OFF,
-        })
     }
 }
 
