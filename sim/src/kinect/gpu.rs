@@ -501,14 +501,17 @@ impl GpuRenderer {
                 .for_each(|(v, ((zr, ir), cr))| {
                     let row: &[u32] =
                         bytemuck::cast_slice(&bytes[v * row_bytes..v * row_bytes + w * bpp]);
-                    for u in 0..w {
-                        let z = f32::from_bits(row[2 * u]);
-                        if nearer(z, zr[u]) {
-                            let packed = row[2 * u + 1];
-                            zr[u] = z;
-                            ir[u] = (packed & 0xffff) as u16;
-                            cr[u] = (packed >> 16) as f32 * (1.0 / 65535.0);
-                        }
+                    // Selects rather than branches: the loop vectorises.
+                    for (u, px) in row.chunks_exact(2).enumerate() {
+                        let z = f32::from_bits(px[0]);
+                        let take = nearer(z, zr[u]);
+                        zr[u] = if take { z } else { zr[u] };
+                        ir[u] = if take { (px[1] & 0xffff) as u16 } else { ir[u] };
+                        cr[u] = if take {
+                            (px[1] >> 16) as f32 * (1.0 / 65535.0)
+                        } else {
+                            cr[u]
+                        };
                     }
                 });
         }
@@ -595,5 +598,6 @@ impl GpuRenderer {
 /// reading `ground` (0: none).
 #[inline]
 fn nearer(fragment: f32, ground: f32) -> bool {
-    fragment > 0.0 && fragment.is_finite() && (ground == 0.0 || fragment < ground)
+    // `&`, not `&&`: no short-circuit branches in the merge loop.
+    (fragment > 0.0) & fragment.is_finite() & ((ground == 0.0) | (fragment < ground))
 }

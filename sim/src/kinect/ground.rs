@@ -28,6 +28,8 @@ struct PitBox {
     /// World → local.
     inv: DMat3,
     half: DVec3,
+    /// The footprint's corners on the ground plane, world metres.
+    corners: [DVec3; 4],
 }
 
 /// The ground plane and pits of a scene, prepared for casting (done once).
@@ -50,23 +52,30 @@ pub struct RowOut<'a> {
 impl GroundCaster {
     /// Prepares the ground and pits of `scene` (assumed valid, see [`Scene::validate`]).
     pub fn new(scene: &Scene) -> Self {
+        let normal = DVec3::from_array(scene.ground.normal());
         let pits = scene
             .pits
             .iter()
             .map(|p| {
                 let rot = DMat3::from_rotation_z(p.yaw_deg.to_radians());
+                let center = DVec3::new(p.center_m[0], p.center_m[1], -0.5 * p.depth_m);
+                let half = DVec3::new(0.5 * p.size_m[0], 0.5 * p.size_m[1], 0.5 * p.depth_m);
+                let corners =
+                    [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(sx, sy)| {
+                        let c = center + rot * DVec3::new(sx * half.x, sy * half.y, 0.0);
+                        // On the plane n·p = 0.
+                        DVec3::new(c.x, c.y, -(normal.x * c.x + normal.y * c.y) / normal.z)
+                    });
                 PitBox {
-                    center: DVec3::new(p.center_m[0], p.center_m[1], -0.5 * p.depth_m),
+                    center,
                     rot,
                     inv: rot.transpose(),
-                    half: DVec3::new(0.5 * p.size_m[0], 0.5 * p.size_m[1], 0.5 * p.depth_m),
+                    half,
+                    corners,
                 }
             })
             .collect();
-        GroundCaster {
-            normal: DVec3::from_array(scene.ground.normal()),
-            pits,
-        }
+        GroundCaster { normal, pits }
     }
 
     /// The ground or pit surface along `o + t·d` with `NEAR_M ≤ t ≤ FAR_M`, if any.
@@ -145,14 +154,16 @@ impl GroundCaster {
             };
             *c = if hit { cos as f32 } else { 0.0 };
         }
-        if self.pits.is_empty() {
+        let Some((u0, u1)) = self.pit_columns(pose, k, v, z_m.len()) else {
             return;
-        }
+        };
         for (u, ((z, i), c)) in z_m
             .iter_mut()
             .zip(id.iter_mut())
             .zip(cos_incidence.iter_mut())
             .enumerate()
+            .take(u1 + 1)
+            .skip(u0)
         {
             let x = (u as f64 - k.cx) * inv_fx;
             let nd = n_cam.x * x + nd_0;
@@ -176,6 +187,61 @@ impl GroundCaster {
                 }
             }
         }
+    }
+
+    /// The columns `u0..=u1` of row `v` (of a `width`-pixel image) where the ground may lie
+    /// inside a pit's footprint; `None` when it nowhere can. Each footprint is a convex
+    /// quadrilateral on the ground plane, so its image is the convex quadrilateral of its
+    /// projected corners (when all four are in front of the camera) and a row crosses it in
+    /// one interval; 2 px of margin cover rounding. With a corner behind the camera the whole
+    /// row is searched.
+    fn pit_columns(
+        &self,
+        pose: &CameraPose,
+        k: &Intrinsics,
+        v: usize,
+        width: usize,
+    ) -> Option<(usize, usize)> {
+        const MARGIN_PX: f64 = 2.0;
+        if self.pits.is_empty() || width == 0 {
+            return None;
+        }
+        let inv = pose.rotation().transpose();
+        let row = v as f64;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for pit in &self.pits {
+            let mut image = [(0.0, 0.0); 4];
+            for (q, corner) in image.iter_mut().zip(&pit.corners) {
+                let c = inv * (*corner - pose.position_m);
+                if c.z <= 1e-9 {
+                    return Some((0, width - 1));
+                }
+                *q = (k.fx * c.x / c.z + k.cx, k.fy * c.y / c.z + k.cy);
+            }
+            for e in 0..4 {
+                let (a, b) = (image[e], image[(e + 1) % 4]);
+                let (y0, y1) = (a.1.min(b.1) - MARGIN_PX, a.1.max(b.1) + MARGIN_PX);
+                if row < y0 || row > y1 {
+                    continue;
+                }
+                // Where the edge meets the row (clamped to the edge for rows in the margin).
+                let x = if (b.1 - a.1).abs() < 1e-9 {
+                    a.0.min(b.0)..=a.0.max(b.0)
+                } else {
+                    let t = ((row - a.1) / (b.1 - a.1)).clamp(0.0, 1.0);
+                    let x = a.0 + t * (b.0 - a.0);
+                    x..=x
+                };
+                lo = lo.min(*x.start());
+                hi = hi.max(*x.end());
+            }
+        }
+        if lo > hi {
+            return None;
+        }
+        let last = (width - 1) as f64;
+        let (lo, hi) = ((lo - MARGIN_PX).max(0.0), (hi + MARGIN_PX).min(last));
+        (lo <= hi).then(|| (lo.floor() as usize, hi.ceil() as usize))
     }
 
     /// [`GroundCaster::cast_row`] one ray at a time.
@@ -263,13 +329,14 @@ mod tests {
         }
     }
 
-    /// The row formula against one general cast per pixel, for a set of poses and scenes.
-    fn assert_rows_match_rays(scene: &Scene, pose: &CameraPose) {
+    /// The row formula against one general cast per pixel; returns how many pixels see a pit.
+    fn assert_rows_match_rays(scene: &Scene, pose: &CameraPose) -> usize {
         let g = GroundCaster::new(scene);
         let k = intrinsics();
         let (w, h) = (64, 48);
         let (mut z, mut id, mut cos) = (vec![0.0f32; w], vec![0u16; w], vec![0.0f32; w]);
         let (mut zg, mut idg, mut cosg) = (vec![0.0f32; w], vec![0u16; w], vec![0.0f32; w]);
+        let mut in_pit = 0;
         for v in 0..h {
             g.cast_row(
                 pose,
@@ -300,7 +367,9 @@ mod tests {
                 );
                 assert!((cos[u] - cosg[u]).abs() <= 1e-6, "cos at ({u}, {v})");
             }
+            in_pit += idg.iter().filter(|&&i| i == object_id::DROP_OFF).count();
         }
+        in_pit
     }
 
     #[test]
@@ -325,13 +394,21 @@ mod tests {
             ..Scene::default()
         };
         let mount = Mount::default();
-        for (x, z, roll) in [(0.0, 1.5, 0.0), (0.2, 2.5, 0.3), (-0.4, 0.8, -0.5)] {
+        // Pit in full view, cut by the image border, and seen past the horizon (a footprint
+        // corner behind the camera).
+        for (x, y, z, roll, pitch) in [
+            (0.0, 0.1, 1.5, 0.0, 0.2),
+            (0.2, 0.1, 2.5, 0.3, 0.2),
+            (0.1, 0.1, 0.8, -0.3, 0.2),
+            (0.3, -0.2, 0.5, 0.0, 1.0),
+        ] {
             let pose = CameraPose::from_vehicle(
                 &mount,
-                DVec3::new(x, 0.1, z),
-                DQuat::from_rotation_x(roll) * DQuat::from_rotation_y(0.2),
+                DVec3::new(x, y, z),
+                DQuat::from_rotation_x(roll) * DQuat::from_rotation_y(pitch),
             );
-            assert_rows_match_rays(&level, &pose);
+            let seen = assert_rows_match_rays(&level, &pose);
+            assert!(seen > 0, "the pit is in view from {x}, {y}, {z}");
             assert_rows_match_rays(&sloped, &pose);
         }
     }
