@@ -3,13 +3,14 @@
 //! Every random draw is a counter-based hash of (seed, stream, frame index, pixel index), so
 //! the output does not depend on how rayon splits the rows.
 
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 use rayon::prelude::*;
 
-use super::blobs::BlobField;
-use super::edges::{EdgeBlocks, REACH_PX};
+use super::blobs::{BlobField, CellCache};
+use super::by_range::ByRange;
+use super::edges::{EdgeBlocks, BLOCK, REACH_PX};
 use super::fastmath::{
-    acos_approx, max_abs_table_normal, normal_table, round_fast, table_normal_in,
+    acos_approx, max_abs_table_normal, normal_table, round_fast, round_to_i64, table_normal_in,
 };
 use super::lattice::Lattice;
 use super::noise::{axial_sigma_m, lateral_sigma_px};
@@ -39,6 +40,16 @@ pub struct ErrorApplier {
     lateral_by_cos: Vec<f64>,
     /// Up to this σ_L no jitter draw reaches beyond [`REACH_PX`].
     jitter_skip_sigma_px: f64,
+    /// No obstacle and not the ground has a material that drops out.
+    all_diffuse: bool,
+    /// Send every pixel down the general path (tests compare the two paths).
+    general_only: bool,
+    /// Material-field threshold of a specular surface by range.
+    specular_threshold: ByRange,
+    /// Material-field threshold of an IR-absorbing surface.
+    ir_absorbing_threshold: f64,
+    /// (z / reference range)^(2·steepness) of the sunlight model, by range.
+    sun_range_term: ByRange,
 }
 
 /// Flag bit: the projector cannot light the pixel.
@@ -57,7 +68,6 @@ const LATERAL_TABLE_STEPS: usize = 1024;
 
 /// What one frame's pixels share: the camera rotation and the tables.
 struct FrameTables<'a> {
-    rot: DMat3,
     /// `hash4(seed, KINECT_PIXELS, frame, ·)` up to the pixel index.
     hash_prefix: u64,
     lattice: Option<&'a Lattice>,
@@ -66,6 +76,10 @@ struct FrameTables<'a> {
     flags: &'a [u8],
     /// The standard-normal table.
     normal: &'static [f32; 4096],
+    /// World ray of pixel (u, v), scaled to unit optical depth: `ray_0 + u·ray_u + v·ray_v`.
+    ray_0: DVec3,
+    ray_u: DVec3,
+    ray_v: DVec3,
     /// Where jitter may change a pixel.
     edges: &'a EdgeBlocks,
 }
@@ -95,20 +109,40 @@ struct SunRect {
     hx: f64,
     hy: f64,
     e: f64,
+    /// (e / E½)^k: the irradiance factor of snr^−k when this patch alone lights a point.
+    term: f64,
 }
 
 impl SunRect {
     #[inline]
-    fn irradiance(&self, x: f64, y: f64) -> f64 {
+    fn contains(&self, x: f64, y: f64) -> bool {
         let (dx, dy) = (x - self.cx, y - self.cy);
         let lx = self.c * dx + self.s * dy;
         let ly = -self.s * dx + self.c * dy;
-        if lx.abs() <= self.hx && ly.abs() <= self.hy {
-            self.e
-        } else {
-            0.0
+        lx.abs() <= self.hx && ly.abs() <= self.hy
+    }
+}
+
+/// The irradiance factor (e / E½)^k of snr^−k at world (x, y), or `None` in the shade.
+#[inline]
+fn irradiance_term(patches: &[SunRect], s: &super::SunlightModel, x: f64, y: f64) -> Option<f64> {
+    let mut lit = patches.iter().filter(|p| p.contains(x, y));
+    let first = lit.next()?;
+    match lit.next() {
+        // One patch (the usual case): its factor was computed once.
+        None => Some(first.term),
+        Some(second) => {
+            let e = first.e + second.e + lit.map(|p| p.e).sum::<f64>();
+            Some((e / s.half_loss_irradiance_w_m2).powf(s.steepness))
         }
     }
+}
+
+/// The blob fields' last lattice cells, per row (see [`CellCache`]).
+#[derive(Debug, Default)]
+struct BlobCells {
+    material: CellCache,
+    sun: CellCache,
 }
 
 /// Per-frame inputs besides the render.
@@ -127,7 +161,15 @@ pub struct ErrorContext {
 impl ErrorApplier {
     /// Prepares `model` for `scene` with `seed`.
     pub fn new(model: &ErrorModel, scene: &Scene, seed: u64) -> Self {
+        let material_field = BlobField::new(seed, SALT_MATERIAL, model.materials.blob_size_m);
+        let mm = model.materials.clone();
+        let sun = model.sunlight.clone();
         ErrorApplier {
+            specular_threshold: ByRange::new(|z| {
+                material_field.threshold(specular_dropout(&mm, z))
+            }),
+            ir_absorbing_threshold: material_field.threshold(mm.ir_absorbing_dropout),
+            sun_range_term: ByRange::new(|z| sun_range_term(&sun, z)),
             model: model.clone(),
             seed,
             materials: scene.obstacles.iter().map(|o| o.material).collect(),
@@ -146,10 +188,18 @@ impl ErrorApplier {
                         hx: 0.5 * p.size_m[0],
                         hy: 0.5 * p.size_m[1],
                         e: p.irradiance_w_m2,
+                        term: (p.irradiance_w_m2 / sun.half_loss_irradiance_w_m2)
+                            .powf(sun.steepness),
                     }
                 })
                 .collect(),
-            material_field: BlobField::new(seed, SALT_MATERIAL, model.materials.blob_size_m),
+            material_field,
+            general_only: false,
+            all_diffuse: scene.ground.material == Material::Diffuse
+                && scene
+                    .obstacles
+                    .iter()
+                    .all(|o| o.material == Material::Diffuse),
             sun_field: BlobField::new(seed, SALT_SUN, model.sunlight.blob_size_m),
             cos_grazing: model.grazing.max_angle_deg.to_radians().cos(),
             lateral_by_cos: (0..=LATERAL_TABLE_STEPS)
@@ -271,8 +321,13 @@ impl ErrorApplier {
             .quantisation
             .enabled
             .then(|| Lattice::new(&self.model, ctx.intrinsics.fx, ctx.baseline_m));
+        let k = &ctx.intrinsics;
+        let ray_u = rot.x_axis / k.fx;
+        let ray_v = rot.y_axis / k.fy;
         let frame = FrameTables {
-            rot,
+            ray_0: rot.z_axis - ray_u * k.cx - ray_v * k.cy,
+            ray_u,
+            ray_v,
             hash_prefix: hash3_prefix(self.seed, stream::KINECT_PIXELS, ctx.frame_index),
             lattice: lattice.as_ref(),
             lateral: &self.lateral_by_cos,
@@ -280,11 +335,66 @@ impl ErrorApplier {
             normal: normal_table(),
             edges: &scratch.edges,
         };
+        let plain_blocks = self.plain_blocks_possible();
         out_mm.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
-            for (u, px) in row.iter_mut().enumerate() {
-                *px = self.pixel(render, ctx, &frame, u, v);
+            let mut cells = BlobCells::default();
+            for (b, chunk) in row.chunks_mut(BLOCK).enumerate() {
+                let u0 = b * BLOCK;
+                if plain_blocks && self.block_is_plain(&frame, u0, v) {
+                    for (du, px) in chunk.iter_mut().enumerate() {
+                        *px = self.plain_pixel(render, &frame, v * w + u0 + du);
+                    }
+                } else {
+                    for (du, px) in chunk.iter_mut().enumerate() {
+                        *px = self.pixel(render, ctx, &frame, &mut cells, u0 + du, v);
+                    }
+                }
             }
         });
+    }
+
+    /// Whether any block can take [`ErrorApplier::plain_pixel`]: not when sunlight may strike
+    /// any pixel or the projector-view shadow test runs (both need every pixel's geometry).
+    fn plain_blocks_possible(&self) -> bool {
+        let m = &self.model;
+        let sunlit = m.sunlight.enabled && !self.sun.is_empty();
+        !(self.general_only || sunlit || self.needs_projector())
+    }
+
+    /// Whether the block holding pixel (u, v) can take [`ErrorApplier::plain_pixel`] (given
+    /// [`ErrorApplier::plain_blocks_possible`]): no jitter draw can change its pixels, and no
+    /// material dropout can take them.
+    #[inline]
+    fn block_is_plain(&self, frame: &FrameTables, u: usize, v: usize) -> bool {
+        let m = &self.model;
+        if !m.materials.enabled || self.all_diffuse {
+            return !m.lateral_jitter.enabled || !frame.edges.near_edge(u, v);
+        }
+        // Materials matter: the block must be one known object, and a diffuse one.
+        m.lateral_jitter.enabled
+            && frame
+                .edges
+                .smooth_id(u, v)
+                .is_some_and(|id| self.material(id) == Material::Diffuse)
+    }
+
+    /// [`ErrorApplier::pixel`] for a pixel of a plain block: its own sample, no material or
+    /// sunlight dropout, no projector-view test — only range, grazing, the epipolar shadow
+    /// flag, noise and quantisation. Same result as the general path, bit for bit.
+    #[inline]
+    fn plain_pixel(&self, r: &RenderOutput, frame: &FrameTables, idx: usize) -> u16 {
+        let z = r.z_m[idx] as f64;
+        if z <= 0.0 {
+            return 0;
+        }
+        let cos = (r.cos_incidence[idx] as f64).clamp(0.0, 1.0);
+        if self.model.grazing.enabled && cos < self.cos_grazing {
+            return 0;
+        }
+        if frame.flags[idx] & IN_SHADOW != 0 {
+            return 0;
+        }
+        self.reading(frame, z, cos, hash4_last(frame.hash_prefix, idx as u64))
     }
 
     #[inline]
@@ -293,6 +403,7 @@ impl ErrorApplier {
         r: &RenderOutput,
         ctx: &ErrorContext,
         frame: &FrameTables,
+        cells: &mut BlobCells,
         u: usize,
         v: usize,
     ) -> u16 {
@@ -309,8 +420,8 @@ impl ErrorApplier {
         if m.lateral_jitter.enabled && frame.edges.near_edge(u, v) {
             let sigma = frame.lateral_sigma_px(r.cos_incidence[idx]);
             // Bits below the 12 the axial draw uses: independent draws from the same hash.
-            let du = round_fast(sigma * table_normal_in(frame.normal, hash << 12)) as i64;
-            let dv = round_fast(sigma * table_normal_in(frame.normal, hash << 24)) as i64;
+            let du = round_to_i64(sigma * table_normal_in(frame.normal, hash << 12));
+            let dv = round_to_i64(sigma * table_normal_in(frame.normal, hash << 24));
             let nu = (u as i64 + du).clamp(0, w as i64 - 1) as usize;
             let nv = (v as i64 + dv).clamp(0, h as i64 - 1) as usize;
             let j = nv * w + nu;
@@ -356,37 +467,45 @@ impl ErrorApplier {
         let need_mat = m.materials.enabled && mat != Material::Diffuse;
         let need_sun = m.sunlight.enabled && !self.sun.is_empty();
         if need_mat || need_sun {
-            let p_cam = DVec3::new(
-                z * (su as f64 - k.cx) / k.fx,
-                z * (sv as f64 - k.cy) / k.fy,
-                z,
-            );
-            let p = ctx.pose.position_m + frame.rot * p_cam;
+            let ray = frame.ray_0 + frame.ray_u * su as f64 + frame.ray_v * sv as f64;
+            let p = ctx.pose.position_m + ray * z;
             if need_mat {
-                let mm = &m.materials;
-                let p_drop = match mat {
-                    Material::Specular => {
-                        (mm.specular_dropout_at_1m * z.powf(-mm.specular_range_exponent)).min(1.0)
-                    }
-                    Material::IrAbsorbing => mm.ir_absorbing_dropout,
-                    Material::Diffuse => 0.0,
+                let threshold = match mat {
+                    Material::Specular => self.specular_threshold.at(z, |z| {
+                        self.material_field
+                            .threshold(specular_dropout(&m.materials, z))
+                    }),
+                    Material::IrAbsorbing => self.ir_absorbing_threshold,
+                    Material::Diffuse => f64::NEG_INFINITY,
                 };
-                if p_drop > 0.0 && self.material_field.below(p, p_drop) {
+                if self
+                    .material_field
+                    .below_threshold(p, threshold, &mut cells.material)
+                {
                     return 0;
                 }
             }
             if need_sun {
-                let e: f64 = self.sun.iter().map(|s| s.irradiance(p.x, p.y)).sum();
-                if e > 0.0 {
-                    let s = &m.sunlight;
-                    let snr = (s.half_loss_irradiance_w_m2 / e) * (s.reference_range_m / z).powi(2);
-                    let p_valid = 1.0 / (1.0 + snr.powf(-s.steepness));
-                    if !self.sun_field.below(p, p_valid) {
+                let s = &m.sunlight;
+                if let Some(lit) = irradiance_term(&self.sun, s, p.x, p.y) {
+                    // snr^−k = (e / E½)^k · (z / r_ref)^2k; the range factor is tabulated.
+                    let range = self.sun_range_term.at(z, |z| sun_range_term(s, z));
+                    let p_valid = 1.0 / (1.0 + lit * range);
+                    let threshold = self.sun_field.threshold(p_valid);
+                    if !self.sun_field.below_threshold(p, threshold, &mut cells.sun) {
                         return 0;
                     }
                 }
             }
         }
+        self.reading(frame, z, cos, hash)
+    }
+
+    /// The reading of a surface at depth `z` > 0 seen at |cos θ| = `cos` that no dropout took:
+    /// axial noise (drawn from `hash`), quantisation and the range limit.
+    #[inline]
+    fn reading(&self, frame: &FrameTables, z: f64, cos: f64, hash: u64) -> u16 {
+        let m = &self.model;
         if let Some(lattice) = frame.lattice {
             // Fast path: noise and rounding in disparity-lattice units (see `lattice`).
             let d = lattice.steps(z);
@@ -395,7 +514,7 @@ impl ErrorApplier {
                 let theta = if cos < 0.5 { acos_approx(cos) } else { 0.0 };
                 dq += lattice.sigma(d, theta) * table_normal_in(frame.normal, hash);
             }
-            return lattice.mm(round_fast(dq) as i64);
+            return lattice.mm(round_to_i64(dq));
         }
         // Quantisation off: noise in depth, no lattice.
         let mut zq = z;
@@ -434,5 +553,86 @@ impl ErrorApplier {
             || m.grazing.enabled
             || m.materials.enabled
             || m.sunlight.enabled)
+    }
+}
+
+/// Dropout probability of a specular surface at range `z_m`.
+fn specular_dropout(m: &super::MaterialModel, z_m: f64) -> f64 {
+    (m.specular_dropout_at_1m * z_m.powf(-m.specular_range_exponent)).min(1.0)
+}
+
+/// The range factor (z / r_ref)^(2k) of the sunlight model's snr^−k.
+fn sun_range_term(s: &super::SunlightModel, z_m: f64) -> f64 {
+    (z_m / s.reference_range_m).powf(2.0 * s.steepness)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinect::camera::Mount;
+    use crate::kinect::cpu::CpuRenderer;
+    use crate::scene::{Obstacle, Shape};
+    use glam::DQuat;
+
+    /// The plain-block path must give the general path's bytes: a scene with diffuse and
+    /// specular obstacles (so both material branches run), shadows, jitter and grazing on.
+    #[test]
+    fn plain_blocks_equal_the_general_path_bit_for_bit() {
+        let mut scene = Scene::default();
+        for (i, material) in [Material::Diffuse, Material::Specular, Material::IrAbsorbing]
+            .into_iter()
+            .enumerate()
+        {
+            scene.obstacles.push(Obstacle {
+                name: None,
+                material,
+                shape: Shape::Box {
+                    center_m: [-0.4 + 0.4 * i as f64, 0.1 * i as f64, 0.25],
+                    size_m: [0.25, 0.3, 0.5],
+                    rpy_deg: [0.0, 0.0, 20.0 * i as f64],
+                },
+            });
+        }
+        let k = Intrinsics {
+            fx: 290.0,
+            fy: 290.0,
+            cx: 159.5,
+            cy: 119.5,
+        };
+        let mut render = RenderOutput::default();
+        render.resize(320, 240, false);
+        let pose = CameraPose::from_vehicle(
+            &Mount::default(),
+            DVec3::new(0.05, -0.1, 1.6),
+            DQuat::from_rotation_x(0.15),
+        );
+        CpuRenderer::new(&scene).render(&pose, &k, None, &mut render);
+        let ctx = ErrorContext {
+            intrinsics: k,
+            pose,
+            baseline_m: 0.075,
+            frame_index: 7,
+        };
+        for all_diffuse in [false, true] {
+            let mut s = scene.clone();
+            if all_diffuse {
+                s.obstacles
+                    .iter_mut()
+                    .for_each(|o| o.material = Material::Diffuse);
+            }
+            let fast = ErrorApplier::new(&ErrorModel::default(), &s, 3);
+            let general = ErrorApplier {
+                general_only: true,
+                ..fast.clone()
+            };
+            assert!(fast.plain_blocks_possible() && !general.plain_blocks_possible());
+            let mut scratch = FrameScratch::default();
+            let (mut a, mut b) = (vec![0u16; 320 * 240], vec![0u16; 320 * 240]);
+            fast.apply(&render, &ctx, &mut scratch, &mut a);
+            general.apply(&render, &ctx, &mut scratch, &mut b);
+            assert!(a == b, "paths differ (all diffuse: {all_diffuse})");
+            // Both material branches and real dropouts were exercised.
+            assert!(a.iter().filter(|&&mm| mm == 0).count() > 100);
+        }
     }
 }

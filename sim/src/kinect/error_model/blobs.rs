@@ -12,12 +12,31 @@ use crate::rng::{hash4, mix64, stream, unit_f64};
 
 const CDF_SAMPLES: usize = 2048;
 
+/// The lattice values of the last cell a field was evaluated in (one per field and thread).
+#[derive(Debug, Clone, Default)]
+pub struct CellCache {
+    key: Option<[i64; 3]>,
+    corners: [f64; 8],
+}
+
 /// One correlated noise field.
 #[derive(Debug, Clone)]
 pub struct BlobField {
     base: u64,
     inv_scale: f64,
     sorted: Vec<f64>,
+}
+
+/// ⌊x⌋ for finite |x| < 2⁶³, exactly: without SSE4.1 `f64::floor` is a library call, and
+/// this runs three times a blob evaluation.
+#[inline]
+fn floor_fast(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
 }
 
 #[inline]
@@ -64,19 +83,37 @@ impl BlobField {
     /// Raw value noise in [0, 1) at world point `p`.
     #[inline]
     pub fn raw(&self, p: DVec3) -> f64 {
+        self.raw_cached(p, &mut CellCache::default())
+    }
+
+    /// [`BlobField::raw`], reusing the lattice values of `cache` when `p` falls in the cell it
+    /// holds (a blob spans tens of pixels, so a row's neighbours mostly do). Same value.
+    #[inline]
+    pub fn raw_cached(&self, p: DVec3, cache: &mut CellCache) -> f64 {
         let q = p * self.inv_scale;
-        let f = q.floor();
-        let (x, y, z) = (f.x as i64, f.y as i64, f.z as i64);
+        let f = DVec3::new(floor_fast(q.x), floor_fast(q.y), floor_fast(q.z));
+        let key = [f.x as i64, f.y as i64, f.z as i64];
+        if cache.key != Some(key) {
+            let [x, y, z] = key;
+            cache.corners = [
+                self.lattice(x, y, z),
+                self.lattice(x + 1, y, z),
+                self.lattice(x, y + 1, z),
+                self.lattice(x + 1, y + 1, z),
+                self.lattice(x, y, z + 1),
+                self.lattice(x + 1, y, z + 1),
+                self.lattice(x, y + 1, z + 1),
+                self.lattice(x + 1, y + 1, z + 1),
+            ];
+            cache.key = Some(key);
+        }
+        let c = &cache.corners;
         let (tx, ty, tz) = (fade(q.x - f.x), fade(q.y - f.y), fade(q.z - f.z));
         let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
-        let c00 = lerp(self.lattice(x, y, z), self.lattice(x + 1, y, z), tx);
-        let c10 = lerp(self.lattice(x, y + 1, z), self.lattice(x + 1, y + 1, z), tx);
-        let c01 = lerp(self.lattice(x, y, z + 1), self.lattice(x + 1, y, z + 1), tx);
-        let c11 = lerp(
-            self.lattice(x, y + 1, z + 1),
-            self.lattice(x + 1, y + 1, z + 1),
-            tx,
-        );
+        let c00 = lerp(c[0], c[1], tx);
+        let c10 = lerp(c[2], c[3], tx);
+        let c01 = lerp(c[4], c[5], tx);
+        let c11 = lerp(c[6], c[7], tx);
         lerp(lerp(c00, c10, ty), lerp(c01, c11, ty), tz)
     }
 
@@ -88,19 +125,39 @@ impl BlobField {
         self.sorted.partition_point(|&s| s < r) as f64 / self.sorted.len() as f64
     }
 
-    /// Exactly `self.uniform(p) < prob`, without the CDF search: with c samples below the raw
-    /// value r, c/N < prob ⇔ c < ⌈prob·N⌉ = K ⇔ the K-th smallest sample is ≥ r.
+    /// Exactly `self.uniform(p) < prob`, without the CDF search (see
+    /// [`BlobField::threshold`]).
     #[inline]
     pub fn below(&self, p: DVec3, prob: f64) -> bool {
+        self.below_threshold(p, self.threshold(prob), &mut CellCache::default())
+    }
+
+    /// The raw-noise level under which [`BlobField::uniform`] is below `prob`: with c samples
+    /// below the raw value r, c/N < prob ⇔ c < ⌈prob·N⌉ = K ⇔ the K-th smallest sample is
+    /// ≥ r. −∞ when no point can be below `prob`, +∞ when every point is.
+    pub fn threshold(&self, prob: f64) -> f64 {
         let n = self.sorted.len();
         let k = (prob * n as f64).ceil();
         if k.is_nan() || k < 1.0 {
-            return false;
+            f64::NEG_INFINITY
+        } else if k > n as f64 {
+            f64::INFINITY
+        } else {
+            self.sorted[k as usize - 1]
         }
-        if k > n as f64 {
-            return true;
+    }
+
+    /// Whether the field at `p` is under a [`BlobField::threshold`] (the noise is only
+    /// evaluated when the threshold is finite, through `cache`).
+    #[inline]
+    pub fn below_threshold(&self, p: DVec3, threshold: f64, cache: &mut CellCache) -> bool {
+        if threshold == f64::NEG_INFINITY {
+            false
+        } else if threshold == f64::INFINITY {
+            true
+        } else {
+            threshold >= self.raw_cached(p, cache)
         }
-        self.sorted[k as usize - 1] >= self.raw(p)
     }
 }
 
@@ -135,6 +192,26 @@ mod tests {
             for prob in [0.0, 1e-4, 0.05, 0.3, 0.5, 0.77, 0.999, 1.0, 1.5] {
                 assert_eq!(f.below(q, prob), f.uniform(q) < prob, "{q} {prob}");
             }
+        }
+    }
+
+    #[test]
+    fn the_cell_cache_changes_no_value() {
+        let f = BlobField::new(3, 1, 0.1);
+        let mut cache = CellCache::default();
+        for i in 0..3000 {
+            // A walk that stays in cells for a while, then jumps back and forth.
+            let p = DVec3::new(i as f64 * 0.003, ((i / 40) % 3) as f64 * 0.17, -0.05);
+            assert_eq!(f.raw_cached(p, &mut cache).to_bits(), f.raw(p).to_bits());
+        }
+    }
+
+    #[test]
+    fn floor_fast_is_floor() {
+        for x in [
+            -2.5, -1.0, -0.3, -0.0, 0.0, 0.7, 1.0, 3.999_999, 1e15, -1e15,
+        ] {
+            assert_eq!(floor_fast(x), x.floor(), "{x}");
         }
     }
 

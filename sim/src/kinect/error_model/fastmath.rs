@@ -24,6 +24,19 @@ pub fn round_fast(x: f64) -> f64 {
     }
 }
 
+/// 1.5·2⁵²: adding it to |x| < 2⁵¹ leaves round-to-nearest(x) in the low mantissa bits.
+const ROUNDING_MAGIC: f64 = 6_755_399_441_055_744.0;
+
+/// Nearest integer of `x` (|x| < 2⁵¹; ties to even), without a float-to-integer conversion:
+/// the hardware's own rounding of the magic sum does it, and the integer is read off the bits.
+/// The error model's hot loop rounds to the disparity lattice with this; a value that sits
+/// exactly on a tie (measure zero for noisy values) may round the other way than
+/// [`round_fast`].
+#[inline]
+pub fn round_to_i64(x: f64) -> i64 {
+    (x + ROUNDING_MAGIC).to_bits() as i64 - ROUNDING_MAGIC.to_bits() as i64
+}
+
 /// arccos(x) for x in [0, 1], |error| ≤ 7·10⁻⁵ rad.
 #[inline]
 pub fn acos_approx(x: f64) -> f64 {
@@ -124,6 +137,22 @@ mod tests {
             let x = i as f64 * 0.1371 + 0.0013;
             assert_eq!(round_fast(x), x.round(), "{x}");
         }
+    }
+
+    #[test]
+    fn round_to_i64_matches_round_off_ties() {
+        for i in -2000..2000 {
+            let x = i as f64 * 0.1371 + 0.0013;
+            assert_eq!(round_to_i64(x), x.round() as i64, "{x}");
+        }
+        for x in [0.0, -0.0, 0.49, -0.49, 1e9 + 0.3, -1e9 - 0.7, 2e15 + 1.0] {
+            assert_eq!(round_to_i64(x), x.round() as i64, "{x}");
+        }
+        // Ties go to even.
+        assert_eq!(
+            (round_to_i64(0.5), round_to_i64(1.5), round_to_i64(-2.5)),
+            (0, 2, -2)
+        );
     }
 
     #[test]

@@ -16,6 +16,7 @@
 
 mod apply;
 mod blobs;
+mod by_range;
 mod edges;
 pub mod fastmath;
 mod lattice;
