@@ -501,14 +501,22 @@ impl GpuRenderer {
                 .for_each(|(v, ((zr, ir), cr))| {
                     let row: &[u32] =
                         bytemuck::cast_slice(&bytes[v * row_bytes..v * row_bytes + w * bpp]);
-                    // Selects rather than branches: the loop vectorises.
-                    for (u, px) in row.chunks_exact(2).enumerate() {
-                        let z = f32::from_bits(px[0]);
+                    // Selects rather than branches, over slices of one length: the loop
+                    // vectorises.
+                    let (row, zr, ir, cr) =
+                        (&row[..2 * w], &mut zr[..w], &mut ir[..w], &mut cr[..w]);
+                    for u in 0..w {
+                        let z = f32::from_bits(row[2 * u]);
+                        let packed = row[2 * u + 1];
                         let take = nearer(z, zr[u]);
                         zr[u] = if take { z } else { zr[u] };
-                        ir[u] = if take { (px[1] & 0xffff) as u16 } else { ir[u] };
+                        ir[u] = if take {
+                            (packed & 0xffff) as u16
+                        } else {
+                            ir[u]
+                        };
                         cr[u] = if take {
-                            (px[1] >> 16) as f32 * (1.0 / 65535.0)
+                            (packed >> 16) as f32 * (1.0 / 65535.0)
                         } else {
                             cr[u]
                         };

@@ -124,36 +124,38 @@ impl GroundCaster {
             return self.cast_row_general(o, rot, k, v, out);
         }
         // In the optical frame n·d is affine in u and |d|² quadratic: the loop below has no
-        // branches and no matrix products, so it vectorises.
+        // branches and no matrix products, so it vectorises. It runs in f32 (four lanes): the
+        // depth is stored as f32 anyway (the result is within 10⁻⁵ of the f64 cast even at
+        // grazing rows, micrometres at the Kinect's ranges), and |cos θ| needs far less.
         let n_cam = rot.transpose() * self.normal;
-        let inv_fx = 1.0 / k.fx;
         let y = (v as f64 - k.cy) / k.fy;
-        let nd_0 = n_cam.y * y + n_cam.z;
-        let len2_0 = y * y + 1.0;
         let RowOut {
             z_m,
             id,
             cos_incidence,
         } = out;
-        for (u, ((z, i), c)) in z_m
-            .iter_mut()
-            .zip(id.iter_mut())
-            .zip(cos_incidence.iter_mut())
-            .enumerate()
-        {
-            let x = (u as f64 - k.cx) * inv_fx;
-            let nd = n_cam.x * x + nd_0;
-            let t = -no / nd;
-            let hit = nd < 0.0 && in_range_t(t);
+        let w = z_m.len();
+        let (id, cos_incidence) = (&mut id[..w], &mut cos_incidence[..w]);
+        let (cx, inv_fx) = (k.cx as f32, (1.0 / k.fx) as f32);
+        let nd_0 = n_cam.y * y + n_cam.z;
+        let (nd_x, nd_0f) = (n_cam.x as f32, nd_0 as f32);
+        let (neg_no, len2_0) = (-no as f32, (y * y + 1.0) as f32);
+        let (near, far) = (NEAR_M as f32, FAR_M as f32);
+        for u in 0..w {
+            let x = (u as f32 - cx) * inv_fx;
+            let nd = nd_x * x + nd_0f;
+            let t = neg_no / nd;
+            let hit = (nd < 0.0) & (t >= near) & (t <= far);
             let cos = -nd / (x * x + len2_0).sqrt();
-            *z = if hit { t as f32 } else { 0.0 };
-            *i = if hit {
+            z_m[u] = if hit { t } else { 0.0 };
+            id[u] = if hit {
                 object_id::GROUND
             } else {
                 object_id::NONE
             };
-            *c = if hit { cos as f32 } else { 0.0 };
+            cos_incidence[u] = if hit { cos } else { 0.0 };
         }
+        let inv_fx = 1.0 / k.fx;
         let Some((u0, u1)) = self.pit_columns(pose, k, v, z_m.len()) else {
             return;
         };

@@ -61,6 +61,8 @@ pub struct FrameScratch {
     /// One byte a pixel: [`IN_SHADOW`].
     flags: Vec<u8>,
     edges: EdgeBlocks,
+    /// Per 8×8 block: whether its pixels take [`ErrorApplier::plain_pixel`].
+    plain: Vec<bool>,
 }
 
 /// Steps of the σ_L-by-cos θ table (the render stores cos θ to 1/65535 anyway).
@@ -82,6 +84,9 @@ struct FrameTables<'a> {
     ray_v: DVec3,
     /// Where jitter may change a pixel.
     edges: &'a EdgeBlocks,
+    /// Image size, pixels.
+    width: usize,
+    height: usize,
 }
 
 /// σ_L in pixels from the by-cos table, for a surface seen at |cos θ| = `cos`.
@@ -114,6 +119,14 @@ struct SunRect {
 }
 
 impl SunRect {
+    /// Half-extents of the patch's axis-aligned bounding box.
+    fn half_extent_xy(&self) -> (f64, f64) {
+        (
+            self.c.abs() * self.hx + self.s.abs() * self.hy,
+            self.s.abs() * self.hx + self.c.abs() * self.hy,
+        )
+    }
+
     #[inline]
     fn contains(&self, x: f64, y: f64) -> bool {
         let (dx, dy) = (x - self.cx, y - self.cy);
@@ -334,13 +347,29 @@ impl ErrorApplier {
             flags: &scratch.flags,
             normal: normal_table(),
             edges: &scratch.edges,
+            width: w,
+            height: render.z_m.len() / w,
         };
-        let plain_blocks = self.plain_blocks_possible();
+        let plain = &mut scratch.plain;
+        let (bw, bh) = (
+            w.div_ceil(BLOCK),
+            render.z_m.len().div_ceil(w).div_ceil(BLOCK),
+        );
+        plain.clear();
+        plain.resize(bw * bh, false);
+        if self.plain_blocks_possible() {
+            plain.par_chunks_mut(bw).enumerate().for_each(|(by, row)| {
+                for (bx, p) in row.iter_mut().enumerate() {
+                    *p = self.block_is_plain(&frame, ctx, bx, by);
+                }
+            });
+        }
+        let plain = &scratch.plain;
         out_mm.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
             let mut cells = BlobCells::default();
             for (b, chunk) in row.chunks_mut(BLOCK).enumerate() {
                 let u0 = b * BLOCK;
-                if plain_blocks && self.block_is_plain(&frame, u0, v) {
+                if plain[(v / BLOCK) * bw + b] {
                     for (du, px) in chunk.iter_mut().enumerate() {
                         *px = self.plain_pixel(render, &frame, v * w + u0 + du);
                     }
@@ -353,29 +382,87 @@ impl ErrorApplier {
         });
     }
 
-    /// Whether any block can take [`ErrorApplier::plain_pixel`]: not when sunlight may strike
-    /// any pixel or the projector-view shadow test runs (both need every pixel's geometry).
+    /// Whether any block can take [`ErrorApplier::plain_pixel`]: not when the projector-view
+    /// shadow test runs (it needs every pixel's geometry).
     fn plain_blocks_possible(&self) -> bool {
-        let m = &self.model;
-        let sunlit = m.sunlight.enabled && !self.sun.is_empty();
-        !(self.general_only || sunlit || self.needs_projector())
+        !(self.general_only || self.needs_projector())
     }
 
-    /// Whether the block holding pixel (u, v) can take [`ErrorApplier::plain_pixel`] (given
-    /// [`ErrorApplier::plain_blocks_possible`]): no jitter draw can change its pixels, and no
-    /// material dropout can take them.
-    #[inline]
-    fn block_is_plain(&self, frame: &FrameTables, u: usize, v: usize) -> bool {
+    /// Whether block (bx, by) can take [`ErrorApplier::plain_pixel`] (given
+    /// [`ErrorApplier::plain_blocks_possible`]): no jitter draw can change its pixels, no
+    /// material dropout can take them, and no sun patch can reach them.
+    fn block_is_plain(
+        &self,
+        frame: &FrameTables,
+        ctx: &ErrorContext,
+        bx: usize,
+        by: usize,
+    ) -> bool {
         let m = &self.model;
-        if !m.materials.enabled || self.all_diffuse {
-            return !m.lateral_jitter.enabled || !frame.edges.near_edge(u, v);
+        let edges = frame.edges;
+        // Without jitter there is no block analysis: only the simplest scenes qualify.
+        if !m.lateral_jitter.enabled {
+            return (!m.materials.enabled || self.all_diffuse) && !self.sunlit_scene();
         }
-        // Materials matter: the block must be one known object, and a diffuse one.
-        m.lateral_jitter.enabled
-            && frame
-                .edges
-                .smooth_id(u, v)
-                .is_some_and(|id| self.material(id) == Material::Diffuse)
+        if !edges.block_is_smooth(bx, by) {
+            return false;
+        }
+        let materials_matter = m.materials.enabled && !self.all_diffuse;
+        if materials_matter
+            && edges
+                .smooth_id(bx, by)
+                .is_none_or(|id| self.material(id) != Material::Diffuse)
+        {
+            return false;
+        }
+        !self.sunlit_scene() || !self.block_may_be_sunlit(frame, ctx, bx, by)
+    }
+
+    /// Whether sunlight holes are on and the scene has a sun patch.
+    fn sunlit_scene(&self) -> bool {
+        self.model.sunlight.enabled && !self.sun.is_empty()
+    }
+
+    /// Whether any pixel of smooth block (bx, by) may lie in a sun patch. Its surface points
+    /// are o + z·ray(u, v) with (u, v) in the block and z within the window's depth range, so
+    /// they lie in the convex hull of the eight points at the corner rays and the two
+    /// extreme depths: the block is sun-free when that hull's bounding box misses every
+    /// patch's.
+    fn block_may_be_sunlit(
+        &self,
+        frame: &FrameTables,
+        ctx: &ErrorContext,
+        bx: usize,
+        by: usize,
+    ) -> bool {
+        let (w, h) = (frame.width, frame.height);
+        let (u0, v0) = ((bx * BLOCK) as f64, (by * BLOCK) as f64);
+        let u1 = (((bx + 1) * BLOCK).min(w) - 1) as f64;
+        let v1 = (((by + 1) * BLOCK).min(h) - 1) as f64;
+        let (lo, hi) = frame.edges.depth_range(bx, by);
+        let o = ctx.pose.position_m;
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for (u, v) in [(u0, v0), (u1, v0), (u0, v1), (u1, v1)] {
+            let ray = frame.ray_0 + frame.ray_u * u + frame.ray_v * v;
+            for z in [lo as f64, hi as f64] {
+                let p = o + ray * z;
+                (x0, x1, y0, y1) = (x0.min(p.x), x1.max(p.x), y0.min(p.y), y1.max(p.y));
+            }
+        }
+        // A millimetre of margin covers the rounding of the per-pixel world point.
+        const MARGIN_M: f64 = 1e-3;
+        self.sun.iter().any(|s| {
+            let (ex, ey) = s.half_extent_xy();
+            x0 - MARGIN_M <= s.cx + ex
+                && x1 + MARGIN_M >= s.cx - ex
+                && y0 - MARGIN_M <= s.cy + ey
+                && y1 + MARGIN_M >= s.cy - ey
+        })
     }
 
     /// [`ErrorApplier::pixel`] for a pixel of a plain block: its own sample, no material or
@@ -613,12 +700,21 @@ mod tests {
             baseline_m: 0.075,
             frame_index: 7,
         };
-        for all_diffuse in [false, true] {
+        for (all_diffuse, sunlit) in [(false, false), (true, false), (false, true)] {
             let mut s = scene.clone();
             if all_diffuse {
                 s.obstacles
                     .iter_mut()
                     .for_each(|o| o.material = Material::Diffuse);
+            }
+            if sunlit {
+                // Over part of the view and one obstacle: blocks on both sides of its border.
+                s.sun_patches.push(crate::scene::SunPatch {
+                    center_m: [0.3, 0.2],
+                    size_m: [0.6, 0.5],
+                    irradiance_w_m2: 400.0,
+                    yaw_deg: 30.0,
+                });
             }
             let fast = ErrorApplier::new(&ErrorModel::default(), &s, 3);
             let general = ErrorApplier {
@@ -629,8 +725,16 @@ mod tests {
             let mut scratch = FrameScratch::default();
             let (mut a, mut b) = (vec![0u16; 320 * 240], vec![0u16; 320 * 240]);
             fast.apply(&render, &ctx, &mut scratch, &mut a);
+            let plain = scratch.plain.iter().filter(|&&p| p).count();
             general.apply(&render, &ctx, &mut scratch, &mut b);
-            assert!(a == b, "paths differ (all diffuse: {all_diffuse})");
+            assert!(
+                a == b,
+                "paths differ (all diffuse {all_diffuse}, sunlit {sunlit})"
+            );
+            assert!(
+                plain > 0 && plain < scratch.plain.len(),
+                "{plain} plain blocks"
+            );
             // Both material branches and real dropouts were exercised.
             assert!(a.iter().filter(|&&mm| mm == 0).count() > 100);
         }

@@ -29,6 +29,8 @@ pub struct EdgeBlocks {
     /// The object id of each block's grown window (meaningful where `near` is false: the
     /// window then holds that one id).
     ids: Vec<u16>,
+    /// Nearest and farthest depth of each block's grown window (0 where a pixel has none).
+    depths: Vec<(f32, f32)>,
     blocks_x: usize,
 }
 
@@ -39,12 +41,24 @@ impl EdgeBlocks {
         self.near[(v / BLOCK) * self.blocks_x + u / BLOCK]
     }
 
-    /// The one object id around pixel (u, v) when no jitter can change the pixels of its
-    /// block (see [`EdgeBlocks::near_edge`]); `None` near an edge.
+    /// The one object id of block (bx, by) when no jitter can change its pixels (see
+    /// [`EdgeBlocks::near_edge`]); `None` near an edge.
     #[inline]
-    pub fn smooth_id(&self, u: usize, v: usize) -> Option<u16> {
-        let b = (v / BLOCK) * self.blocks_x + u / BLOCK;
+    pub fn smooth_id(&self, bx: usize, by: usize) -> Option<u16> {
+        let b = by * self.blocks_x + bx;
         (!self.near[b]).then(|| self.ids[b])
+    }
+
+    /// Whether no jitter can change the pixels of block (bx, by).
+    #[inline]
+    pub fn block_is_smooth(&self, bx: usize, by: usize) -> bool {
+        !self.near[by * self.blocks_x + bx]
+    }
+
+    /// Nearest and farthest depth in block (bx, by)'s grown window, metres.
+    #[inline]
+    pub fn depth_range(&self, bx: usize, by: usize) -> (f32, f32) {
+        self.depths[by * self.blocks_x + bx]
     }
 
     /// Judges every block of a `width`-wide render (`z_m`, `id`, `cos` row-major): near an
@@ -68,6 +82,7 @@ impl EdgeBlocks {
         let n = z_m.len();
         self.near.clear();
         self.ids.clear();
+        self.depths.clear();
         self.blocks_x = 0;
         if width == 0 || n == 0 {
             return;
@@ -77,6 +92,7 @@ impl EdgeBlocks {
         self.blocks_x = bw;
         self.near.resize(bw * bh, false);
         self.ids.resize(bw * bh, 0);
+        self.depths.resize(bw * bh, (0.0, 0.0));
         self.spans.resize(height * bw, RowSpan::default());
         self.spans
             .par_chunks_mut(bw)
@@ -111,12 +127,18 @@ impl EdgeBlocks {
         self.near
             .par_chunks_mut(bw)
             .zip(self.ids.par_chunks_mut(bw))
+            .zip(self.depths.par_chunks_mut(bw))
             .enumerate()
-            .for_each(|(by, (row, id_row))| {
+            .for_each(|(by, ((row, id_row), depth_row))| {
                 let v0 = (by * BLOCK).saturating_sub(REACH_PX);
                 let v1 = ((by + 1) * BLOCK + REACH_PX).min(height);
                 let own = by * BLOCK..((by + 1) * BLOCK).min(height);
-                for (bx, (out, block_id)) in row.iter_mut().zip(id_row.iter_mut()).enumerate() {
+                for (bx, ((out, block_id), depth)) in row
+                    .iter_mut()
+                    .zip(id_row.iter_mut())
+                    .zip(depth_row.iter_mut())
+                    .enumerate()
+                {
                     let first = spans[v0 * bw + bx].first;
                     *block_id = first;
                     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
@@ -135,6 +157,7 @@ impl EdgeBlocks {
                     // two depths in the window differ by at most hi − lo.
                     let smooth = one_id && (hi as f64 - lo as f64) <= discontinuity * lo as f64;
                     *out = !smooth || wide(c);
+                    *depth = (lo, hi);
                 }
             });
     }
