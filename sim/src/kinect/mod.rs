@@ -4,7 +4,8 @@
 //! 1. the camera pose from the vehicle pose and the [`camera::Mount`];
 //! 2. an ideal render — optical-axis depth, object id and incidence angle per pixel (plus a
 //!    second depth view from the projector centre when the `projector_view` shadow method is
-//!    chosen) — by the wgpu rasteriser ([`gpu`]) or the analytic CPU ray caster ([`cpu`]);
+//!    chosen) — by the wgpu rasteriser ([`gpu`], obstacles only, merged with the analytic
+//!    ground rows of [`ground`]) or the analytic CPU ray caster ([`cpu`]);
 //! 3. the error model ([`error_model`]) on the CPU after readback, shared by both renderers;
 //! 4. the frame-level fault process ([`faults`]) deciding drop / stale / delivery time;
 //! 5. [`Kinect::poll`] hands out the frame whose delivery time has come.
