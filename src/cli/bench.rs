@@ -197,7 +197,9 @@ fn library_wall_s(
 }
 
 /// Milliseconds per depth frame (render + readback + error model) at 640×480, hovering 2 m
-/// over a cluttered floor: the mean of 60 frames after 5 untimed ones.
+/// over a cluttered floor: the median of 60 frames, each timed alone, after 5 untimed ones
+/// (the median, not the mean, so that a burst of load from elsewhere on a shared machine
+/// does not decide the figure).
 fn kinect_frame_ms(renderer: &str, ideal: bool) -> anyhow::Result<(f64, String)> {
     use sim::scene::{Material, Obstacle, Scene, Shape};
     let mut scene = Scene::default();
@@ -236,9 +238,14 @@ fn kinect_frame_ms(renderer: &str, ideal: bool) -> anyhow::Result<(f64, String)>
         kinect.capture_now(position, attitude, k as f64 / 30.0);
     };
     (0..warm_up).for_each(&mut shoot);
-    let start = Instant::now();
-    (warm_up..warm_up + frames).for_each(&mut shoot);
-    Ok((1e3 * start.elapsed().as_secs_f64() / frames as f64, name))
+    let times: Vec<f64> = (warm_up..warm_up + frames)
+        .map(|k| {
+            let start = Instant::now();
+            shoot(k);
+            1e3 * start.elapsed().as_secs_f64()
+        })
+        .collect();
+    Ok((median(times), name))
 }
 
 /// Frames per second of one detector method on a 640×480 synthetic down-facing frame with
