@@ -155,29 +155,25 @@ fn gpu_and_cpu_agree_on_a_cluttered_scene() {
         (DVec3::new(0.3, -0.2, 1.8), att(8.0, -12.0, 40.0)),
         (DVec3::new(-0.4, 0.5, 3.0), att(-15.0, 10.0, 160.0)),
     ] {
-        let (dg, ig) = shot(&mut g, pos, q);
-        let (dc, ic) = shot(&mut c, pos, q);
-        let n = dg.len();
-        let both: Vec<usize> = (0..n).filter(|&i| dg[i] != 0 && dc[i] != 0).collect();
-        let close = both
+        let on_gpu = shot(&mut g, pos, q);
+        let on_cpu = shot(&mut c, pos, q);
+        let obstacle_px = on_cpu
+            .1
             .iter()
-            .filter(|&&i| (dg[i] as i32 - dc[i] as i32).abs() <= 2)
+            .filter(|&&id| object_id::obstacle_index(id).is_some())
             .count();
-        let ids_equal = (0..n).filter(|&i| ig[i] == ic[i]).count();
-        let obstacle_px = (0..n)
-            .filter(|&i| object_id::obstacle_index(ic[i]).is_some())
-            .count();
-        let drop_px = (0..n).filter(|&i| ic[i] == object_id::DROP_OFF).count();
         assert!(
             obstacle_px > 5_000,
             "scene should be cluttered: {obstacle_px}"
         );
-        assert!(both.len() > n * 9 / 10);
-        let fc = close as f64 / both.len() as f64;
-        let fi = ids_equal as f64 / n as f64;
-        assert!(fc >= 0.99, "depth agreement {fc}");
-        assert!(fi >= 0.99, "id agreement {fi}");
-        let _ = drop_px;
+        let a = Agreement::of(&on_gpu, &on_cpu);
+        assert!(a.valid_in_both > a.pixels * 9 / 10);
+        assert!(
+            a.depth_fraction() >= 0.99,
+            "depth agreement {}",
+            a.depth_fraction()
+        );
+        assert!(a.id_fraction() >= 0.99, "id agreement {}", a.id_fraction());
     }
 }
 
@@ -202,16 +198,16 @@ fn gpu_and_cpu_agree_on_sloped_ground_with_obstacles() {
     let cfg = KinectConfig::ideal();
     let pos = DVec3::new(0.2, -0.1, 2.4);
     let q = att(5.0, 8.0, -20.0);
-    let (dg, ig) = shot(&mut gpu(&scene, &cfg, 1), pos, q);
-    let (dc, ic) = shot(&mut cpu(&scene, &cfg, 1), pos, q);
-    let n = dg.len();
-    let both: Vec<usize> = (0..n).filter(|&i| dg[i] != 0 && dc[i] != 0).collect();
-    let close = both
-        .iter()
-        .filter(|&&i| (dg[i] as i32 - dc[i] as i32).abs() <= 2)
-        .count();
-    assert!(close as f64 >= 0.99 * both.len() as f64);
-    assert!((0..n).filter(|&i| ig[i] == ic[i]).count() as f64 >= 0.99 * n as f64);
+    let a = Agreement::of(
+        &shot(&mut gpu(&scene, &cfg, 1), pos, q),
+        &shot(&mut cpu(&scene, &cfg, 1), pos, q),
+    );
+    assert!(
+        a.depth_fraction() >= 0.99,
+        "depth agreement {}",
+        a.depth_fraction()
+    );
+    assert!(a.id_fraction() >= 0.99, "id agreement {}", a.id_fraction());
 }
 
 #[test]
@@ -262,30 +258,24 @@ fn obstacles_in_pits_and_sunk_into_the_ground_match_on_both_renderers() {
         (DVec3::new(0.1, 0.2, 1.2), att(12.0, -20.0, 70.0)),
         (DVec3::new(0.1, -0.1, 2.4), att(-25.0, 15.0, 200.0)),
     ] {
-        let (dg, ig) = shot(&mut g, pos, q);
-        let (dc, ic) = shot(&mut c, pos, q);
-        let n = dg.len();
-        let both: Vec<usize> = (0..n).filter(|&i| dg[i] != 0 && dc[i] != 0).collect();
-        let close = both
-            .iter()
-            .filter(|&&i| (dg[i] as i32 - dc[i] as i32).abs() <= 2)
-            .count();
-        let ids_equal = (0..n).filter(|&i| ig[i] == ic[i]).count();
+        let on_gpu = shot(&mut g, pos, q);
+        let on_cpu = shot(&mut c, pos, q);
         // The renderers share the ground to the bit, so they may only differ on obstacle
         // silhouettes: a tighter bound than the cluttered scene's. A merge that let the buried
         // half of the sunk box through the ground breaks it (≈ 0.6 % of pixels at the slant
         // views).
-        assert!(both.len() > n * 9 / 10, "valid on both: {}", both.len());
+        let a = Agreement::of(&on_gpu, &on_cpu);
+        assert!(a.valid_in_both > a.pixels * 9 / 10);
         assert!(
-            close as f64 >= 0.999 * both.len() as f64,
-            "depth agreement {close}"
+            a.depth_fraction() >= 0.999,
+            "depth agreement {}",
+            a.depth_fraction()
         );
-        assert!(
-            ids_equal as f64 >= 0.999 * n as f64,
-            "id agreement {ids_equal}"
-        );
-        let sunk = (0..n)
-            .filter(|&i| object_id::obstacle_index(ic[i]) == Some(0))
+        assert!(a.id_fraction() >= 0.999, "id agreement {}", a.id_fraction());
+        let sunk = on_cpu
+            .1
+            .iter()
+            .filter(|&&id| object_id::obstacle_index(id) == Some(0))
             .count();
         assert!(sunk > 1_000, "sunk box in view: {sunk} px");
     }

@@ -2,12 +2,9 @@
 //! ray cast per pixel against the obstacles nearer than it ([`RayScene`]), parallel over rows
 //! with rayon. It is the oracle for the GPU path and the fallback without Vulkan.
 
-use rayon::prelude::*;
-
 use super::camera::{CameraPose, Intrinsics};
-use super::ground::RowOut;
 use super::raycast::{RayScene, FAR_M};
-use super::render::RenderOutput;
+use super::render::{RenderOutput, RowOut};
 use crate::scene::Scene;
 
 /// Ray-casting renderer.
@@ -33,47 +30,10 @@ impl CpuRenderer {
         projector_offset_m: Option<f64>,
         out: &mut RenderOutput,
     ) {
-        let w = out.width as usize;
-        if w == 0 {
-            return;
-        }
-        out.z_m
-            .par_chunks_mut(w)
-            .zip(out.id.par_chunks_mut(w))
-            .zip(out.cos_incidence.par_chunks_mut(w))
-            .enumerate()
-            .for_each(|(v, ((z_m, id), cos_incidence))| {
-                self.render_row(
-                    pose,
-                    k,
-                    v,
-                    RowOut {
-                        z_m,
-                        id,
-                        cos_incidence,
-                    },
-                );
-            });
+        out.par_rows(|v, row| self.render_row(pose, k, v, row));
         if let Some(off) = projector_offset_m {
             let p = pose.shifted_along_x(off);
-            out.projector_z_m
-                .par_chunks_mut(w)
-                .enumerate()
-                .for_each_init(
-                    || (vec![0u16; w], vec![0.0f32; w]),
-                    |(id, cos_incidence), (v, z_m)| {
-                        self.render_row(
-                            &p,
-                            k,
-                            v,
-                            RowOut {
-                                z_m,
-                                id,
-                                cos_incidence,
-                            },
-                        );
-                    },
-                );
+            out.par_projector_rows(|v, row| self.render_row(&p, k, v, row));
         }
     }
 

@@ -24,10 +24,10 @@ use glam::DMat3;
 use rayon::prelude::*;
 
 use super::camera::{CameraPose, Intrinsics};
-use super::ground::{GroundCaster, RowOut};
+use super::ground::GroundCaster;
 use super::mesh::{GpuVertex, SceneMesh};
 use super::raycast::{FAR_M, NEAR_M};
-use super::render::RenderOutput;
+use super::render::{RenderOutput, RowOut};
 use super::KinectError;
 use crate::scene::{object_id, Scene};
 
@@ -493,35 +493,39 @@ impl GpuRenderer {
             let row_bytes = self.camera.padded_row as usize;
             let bpp = self.camera.bytes_per_pixel as usize;
             let bytes: &[u8] = &data;
-            out.z_m
-                .par_chunks_mut(w)
-                .zip(out.id.par_chunks_mut(w))
-                .zip(out.cos_incidence.par_chunks_mut(w))
-                .enumerate()
-                .for_each(|(v, ((zr, ir), cr))| {
-                    let row: &[u32] =
-                        bytemuck::cast_slice(&bytes[v * row_bytes..v * row_bytes + w * bpp]);
-                    // Selects rather than branches, over slices of one length: the loop
-                    // vectorises.
-                    let (row, zr, ir, cr) =
-                        (&row[..2 * w], &mut zr[..w], &mut ir[..w], &mut cr[..w]);
-                    for u in 0..w {
-                        let z = f32::from_bits(row[2 * u]);
-                        let packed = row[2 * u + 1];
-                        let take = nearer(z, zr[u]);
-                        zr[u] = if take { z } else { zr[u] };
-                        ir[u] = if take {
-                            (packed & 0xffff) as u16
-                        } else {
-                            ir[u]
-                        };
-                        cr[u] = if take {
-                            (packed >> 16) as f32 * (1.0 / 65535.0)
-                        } else {
-                            cr[u]
-                        };
-                    }
-                });
+            out.par_rows(|v, row_out| {
+                let row: &[u32] =
+                    bytemuck::cast_slice(&bytes[v * row_bytes..v * row_bytes + w * bpp]);
+                // Selects rather than branches, over slices of one length: the loop
+                // vectorises.
+                let RowOut {
+                    z_m,
+                    id,
+                    cos_incidence,
+                } = row_out;
+                let (row, zr, ir, cr) = (
+                    &row[..2 * w],
+                    &mut z_m[..w],
+                    &mut id[..w],
+                    &mut cos_incidence[..w],
+                );
+                for u in 0..w {
+                    let z = f32::from_bits(row[2 * u]);
+                    let packed = row[2 * u + 1];
+                    let take = nearer(z, zr[u]);
+                    zr[u] = if take { z } else { zr[u] };
+                    ir[u] = if take {
+                        (packed & 0xffff) as u16
+                    } else {
+                        ir[u]
+                    };
+                    cr[u] = if take {
+                        (packed >> 16) as f32 * (1.0 / 65535.0)
+                    } else {
+                        cr[u]
+                    };
+                }
+            });
         }
         self.camera.readback.unmap();
         if proj_pose.is_some() {
@@ -560,44 +564,10 @@ impl GpuRenderer {
         projector: Option<&CameraPose>,
         out: &mut RenderOutput,
     ) {
-        let w = self.width as usize;
         let k = &self.intrinsics;
-        out.z_m
-            .par_chunks_mut(w)
-            .zip(out.id.par_chunks_mut(w))
-            .zip(out.cos_incidence.par_chunks_mut(w))
-            .enumerate()
-            .for_each(|(v, ((z_m, id), cos_incidence))| {
-                self.ground.cast_row(
-                    pose,
-                    k,
-                    v,
-                    RowOut {
-                        z_m,
-                        id,
-                        cos_incidence,
-                    },
-                );
-            });
+        out.par_rows(|v, row| self.ground.cast_row(pose, k, v, row));
         if let Some(p) = projector {
-            out.projector_z_m
-                .par_chunks_mut(w)
-                .enumerate()
-                .for_each_init(
-                    || (vec![0u16; w], vec![0.0f32; w]),
-                    |(id, cos_incidence), (v, z_m)| {
-                        self.ground.cast_row(
-                            p,
-                            k,
-                            v,
-                            RowOut {
-                                z_m,
-                                id,
-                                cos_incidence,
-                            },
-                        );
-                    },
-                );
+            out.par_projector_rows(|v, row| self.ground.cast_row(p, k, v, row));
         }
     }
 }

@@ -17,6 +17,7 @@ use glam::{DMat3, DVec3};
 
 use super::camera::{CameraPose, Intrinsics};
 use super::raycast::{Hit, FAR_M, NEAR_M};
+use super::render::RowOut;
 use crate::scene::{object_id, Scene};
 
 /// A pit as an open-topped box.
@@ -37,16 +38,6 @@ struct PitBox {
 pub struct GroundCaster {
     normal: DVec3,
     pits: Vec<PitBox>,
-}
-
-/// One image row of a view: depth, object id and |cos θ| per pixel.
-pub struct RowOut<'a> {
-    /// Optical-axis depth, metres; 0 = no surface.
-    pub z_m: &'a mut [f32],
-    /// Object id ([`object_id`]); `NONE` where `z_m` is 0.
-    pub id: &'a mut [u16],
-    /// |cos| of the angle between the surface normal and the pixel ray.
-    pub cos_incidence: &'a mut [f32],
 }
 
 impl GroundCaster {

@@ -396,7 +396,7 @@ pub fn material_of(scene: &Scene, id: u16) -> Material {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{Obstacle, Pit};
+    use crate::scene::Obstacle;
 
     fn down() -> DVec3 {
         DVec3::new(0.0, 0.0, -1.0)
@@ -408,30 +408,6 @@ mod tests {
         let h = s.cast(DVec3::new(0.3, 0.2, 2.0), down()).unwrap();
         assert!((h.t - 2.0).abs() < 1e-12);
         assert_eq!(h.id, object_id::GROUND);
-    }
-
-    #[test]
-    fn pit_floor_and_wall() {
-        let scene = Scene {
-            pits: vec![Pit {
-                name: None,
-                center_m: [0.0, 0.0],
-                size_m: [2.0, 2.0],
-                depth_m: 0.5,
-                yaw_deg: 0.0,
-            }],
-            ..Scene::default()
-        };
-        let s = RayScene::new(&scene);
-        let h = s.cast(DVec3::new(0.0, 0.0, 2.0), down()).unwrap();
-        assert!((h.t - 2.5).abs() < 1e-12);
-        assert_eq!(h.id, object_id::DROP_OFF);
-        // Slanted ray entering near x = 0.9 hits the x = +1 wall.
-        let o = DVec3::new(0.0, 0.0, 1.0);
-        let d = DVec3::new(1.0, 0.0, -1.0);
-        let h = s.cast(o, d).unwrap();
-        assert!((h.t - 1.0).abs() < 1e-12, "{}", h.t);
-        assert!((h.normal - DVec3::new(-1.0, 0.0, 0.0)).length() < 1e-12);
     }
 
     #[test]

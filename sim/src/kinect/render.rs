@@ -1,5 +1,7 @@
 //! The renderers' common output: ideal per-pixel geometry, before any sensor error.
 
+use rayon::prelude::*;
+
 /// Owned, reused per-frame buffers written by either renderer (row-major, `width × height`).
 #[derive(Debug, Clone, Default)]
 pub struct RenderOutput {
@@ -29,5 +31,65 @@ impl RenderOutput {
         self.cos_incidence.resize(n, 0.0);
         self.projector_z_m
             .resize(if with_projector { n } else { 0 }, 0.0);
+    }
+}
+
+/// One image row of a view: depth, object id and |cos θ| per pixel.
+pub struct RowOut<'a> {
+    /// Optical-axis depth, metres; 0 = no surface.
+    pub z_m: &'a mut [f32],
+    /// Object id ([`crate::scene::object_id`]); `NONE` where `z_m` is 0.
+    pub id: &'a mut [u16],
+    /// |cos| of the angle between the surface normal and the pixel ray.
+    pub cos_incidence: &'a mut [f32],
+}
+
+impl RenderOutput {
+    /// Calls `f(v, row)` for every row `v` of the camera view, rows in parallel.
+    pub fn par_rows(&mut self, f: impl Fn(usize, RowOut<'_>) + Sync + Send) {
+        let w = self.width as usize;
+        if w == 0 {
+            return;
+        }
+        self.z_m
+            .par_chunks_mut(w)
+            .zip(self.id.par_chunks_mut(w))
+            .zip(self.cos_incidence.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(v, ((z_m, id), cos_incidence))| {
+                f(
+                    v,
+                    RowOut {
+                        z_m,
+                        id,
+                        cos_incidence,
+                    },
+                )
+            });
+    }
+
+    /// Calls `f(v, row)` for every row `v` of the projector view, rows in parallel. Only the
+    /// depth is kept: the row's id and incidence are per-thread scratch.
+    pub fn par_projector_rows(&mut self, f: impl Fn(usize, RowOut<'_>) + Sync + Send) {
+        let w = self.width as usize;
+        if w == 0 {
+            return;
+        }
+        self.projector_z_m
+            .par_chunks_mut(w)
+            .enumerate()
+            .for_each_init(
+                || (vec![0u16; w], vec![0.0f32; w]),
+                |(id, cos_incidence), (v, z_m)| {
+                    f(
+                        v,
+                        RowOut {
+                            z_m,
+                            id,
+                            cos_incidence,
+                        },
+                    )
+                },
+            );
     }
 }

@@ -118,3 +118,44 @@ pub fn cluttered() -> Scene {
     });
     s
 }
+
+/// How two renders of one view agree.
+pub struct Agreement {
+    /// Pixels in the image.
+    pub pixels: usize,
+    /// Pixels with a reading in both.
+    pub valid_in_both: usize,
+    /// Of those, the pixels whose readings differ by at most 2 mm.
+    pub within_2mm: usize,
+    /// Pixels with the same object id in both.
+    pub ids_equal: usize,
+}
+
+impl Agreement {
+    /// Compares two (depth, ids) shots of the same view.
+    pub fn of(a: &(Vec<u16>, Vec<u16>), b: &(Vec<u16>, Vec<u16>)) -> Self {
+        let ((da, ia), (db, ib)) = (a, b);
+        let both: Vec<usize> = (0..da.len())
+            .filter(|&i| da[i] != 0 && db[i] != 0)
+            .collect();
+        Agreement {
+            pixels: da.len(),
+            valid_in_both: both.len(),
+            within_2mm: both
+                .iter()
+                .filter(|&&i| (da[i] as i32 - db[i] as i32).abs() <= 2)
+                .count(),
+            ids_equal: (0..da.len()).filter(|&i| ia[i] == ib[i]).count(),
+        }
+    }
+
+    /// Fraction of the pixels valid in both that agree within 2 mm.
+    pub fn depth_fraction(&self) -> f64 {
+        self.within_2mm as f64 / self.valid_in_both as f64
+    }
+
+    /// Fraction of all pixels with equal ids.
+    pub fn id_fraction(&self) -> f64 {
+        self.ids_equal as f64 / self.pixels as f64
+    }
+}
