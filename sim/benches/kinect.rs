@@ -1,8 +1,9 @@
 //! Per-frame cost of the Kinect at 640×480: render + readback + full error model.
 //!
-//! `cargo bench -p sim --bench kinect`. Groups: the GPU path (wgpu; lavapipe on a machine
-//! without a GPU) and the CPU ray caster, each with the full error model (shadows on: two
-//! views rendered) and ideal.
+//! `cargo bench -p sim --bench kinect`. Groups: the error model alone, the GPU path (wgpu;
+//! lavapipe on a machine without a GPU) and the CPU ray caster, each with the full error
+//! model (epipolar shadows: one view rendered) and ideal. The scene is heavier than the one
+//! `landsim bench` times: a sun patch, a specular ramp, a pit and curved obstacles in view.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DQuat, DVec3};
