@@ -38,31 +38,16 @@ impl CpuRenderer {
     }
 
     /// Row `v` of the view from `pose`: the ground, then any obstacle nearer than it.
-    fn render_row(&self, pose: &CameraPose, k: &Intrinsics, v: usize, out: RowOut<'_>) {
-        let RowOut {
-            z_m,
-            id,
-            cos_incidence,
-        } = out;
-        self.scene.ground().cast_row(
-            pose,
-            k,
-            v,
-            RowOut {
-                z_m,
-                id,
-                cos_incidence,
-            },
-        );
+    fn render_row(&self, pose: &CameraPose, k: &Intrinsics, v: usize, mut out: RowOut<'_>) {
+        self.scene.ground().cast_row(pose, k, v, out.reborrow());
         let rot = pose.rotation();
         let o = pose.position_m;
-        for u in 0..z_m.len() {
+        for u in 0..out.z_m.len() {
             let d = rot * k.ray(u as f64, v as f64);
-            let t_max = if z_m[u] > 0.0 { z_m[u] as f64 } else { FAR_M };
+            let ground = out.z_m[u];
+            let t_max = if ground > 0.0 { ground as f64 } else { FAR_M };
             if let Some(h) = self.scene.cast_obstacles(o, d, t_max) {
-                z_m[u] = h.t as f32;
-                id[u] = h.id;
-                cos_incidence[u] = (h.normal.dot(d).abs() / d.length()) as f32;
+                out.set(u, Some(h), d);
             }
         }
     }

@@ -106,7 +106,7 @@ impl GroundCaster {
 
     /// Writes the ground (or pit) seen by row `v` of a camera at `pose` with intrinsics `k`
     /// into `out`: pixel `u` looks along `pose.rotation() · k.ray(u, v)`.
-    pub fn cast_row(&self, pose: &CameraPose, k: &Intrinsics, v: usize, out: RowOut<'_>) {
+    pub fn cast_row(&self, pose: &CameraPose, k: &Intrinsics, v: usize, mut out: RowOut<'_>) {
         let rot = pose.rotation();
         let o = pose.position_m;
         let no = self.normal.dot(o);
@@ -120,13 +120,12 @@ impl GroundCaster {
         // grazing rows, micrometres at the Kinect's ranges), and |cos θ| needs far less.
         let n_cam = rot.transpose() * self.normal;
         let y = (v as f64 - k.cy) / k.fy;
-        let RowOut {
-            z_m,
-            id,
-            cos_incidence,
-        } = out;
-        let w = z_m.len();
-        let (id, cos_incidence) = (&mut id[..w], &mut cos_incidence[..w]);
+        let w = out.z_m.len();
+        let (z_m, id, cos_incidence) = (
+            &mut out.z_m[..w],
+            &mut out.id[..w],
+            &mut out.cos_incidence[..w],
+        );
         let (cx, inv_fx) = (k.cx as f32, (1.0 / k.fx) as f32);
         let nd_0 = n_cam.y * y + n_cam.z;
         let (nd_x, nd_0f) = (n_cam.x as f32, nd_0 as f32);
@@ -147,17 +146,10 @@ impl GroundCaster {
             cos_incidence[u] = if hit { cos } else { 0.0 };
         }
         let inv_fx = 1.0 / k.fx;
-        let Some((u0, u1)) = self.pit_columns(pose, k, v, z_m.len()) else {
+        let Some((u0, u1)) = self.pit_columns(pose, k, v, w) else {
             return;
         };
-        for (u, ((z, i), c)) in z_m
-            .iter_mut()
-            .zip(id.iter_mut())
-            .zip(cos_incidence.iter_mut())
-            .enumerate()
-            .take(u1 + 1)
-            .skip(u0)
-        {
+        for u in u0..=u1 {
             let x = (u as f64 - k.cx) * inv_fx;
             let nd = n_cam.x * x + nd_0;
             if nd >= 0.0 {
@@ -167,18 +159,7 @@ impl GroundCaster {
             let Some(pit) = self.pit_at(o + d * (-no / nd)) else {
                 continue;
             };
-            match pit.exit(o, d).filter(in_range) {
-                Some(h) => {
-                    *z = h.t as f32;
-                    *i = h.id;
-                    *c = (h.normal.dot(d).abs() / d.length()) as f32;
-                }
-                None => {
-                    *z = 0.0;
-                    *i = object_id::NONE;
-                    *c = 0.0;
-                }
-            }
+            out.set(u, pit.exit(o, d).filter(in_range), d);
         }
     }
 
@@ -238,23 +219,19 @@ impl GroundCaster {
     }
 
     /// [`GroundCaster::cast_row`] one ray at a time.
-    fn cast_row_general(&self, o: DVec3, rot: DMat3, k: &Intrinsics, v: usize, out: RowOut<'_>) {
+    fn cast_row_general(
+        &self,
+        o: DVec3,
+        rot: DMat3,
+        k: &Intrinsics,
+        v: usize,
+        mut out: RowOut<'_>,
+    ) {
         let inv_fx = 1.0 / k.fx;
         let y = (v as f64 - k.cy) / k.fy;
         for u in 0..out.z_m.len() {
             let d = rot * DVec3::new((u as f64 - k.cx) * inv_fx, y, 1.0);
-            match self.cast(o, d) {
-                Some(h) => {
-                    out.z_m[u] = h.t as f32;
-                    out.id[u] = h.id;
-                    out.cos_incidence[u] = (h.normal.dot(d).abs() / d.length()) as f32;
-                }
-                None => {
-                    out.z_m[u] = 0.0;
-                    out.id[u] = object_id::NONE;
-                    out.cos_incidence[u] = 0.0;
-                }
-            }
+            out.set(u, self.cast(o, d), d);
         }
     }
 }

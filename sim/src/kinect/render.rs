@@ -1,6 +1,10 @@
 //! The renderers' common output: ideal per-pixel geometry, before any sensor error.
 
+use glam::DVec3;
 use rayon::prelude::*;
+
+use super::raycast::Hit;
+use crate::scene::object_id;
 
 /// Owned, reused per-frame buffers written by either renderer (row-major, `width × height`).
 #[derive(Debug, Clone, Default)]
@@ -42,6 +46,34 @@ pub struct RowOut<'a> {
     pub id: &'a mut [u16],
     /// |cos| of the angle between the surface normal and the pixel ray.
     pub cos_incidence: &'a mut [f32],
+}
+
+impl RowOut<'_> {
+    /// The same row, borrowed again (to hand to a caster and keep using afterwards).
+    pub fn reborrow(&mut self) -> RowOut<'_> {
+        RowOut {
+            z_m: self.z_m,
+            id: self.id,
+            cos_incidence: self.cos_incidence,
+        }
+    }
+
+    /// Writes pixel `u` from a cast along `d`: the hit's depth, id and |cos θ|, or no surface.
+    #[inline]
+    pub fn set(&mut self, u: usize, hit: Option<Hit>, d: DVec3) {
+        match hit {
+            Some(h) => {
+                self.z_m[u] = h.t as f32;
+                self.id[u] = h.id;
+                self.cos_incidence[u] = (h.normal.dot(d).abs() / d.length()) as f32;
+            }
+            None => {
+                self.z_m[u] = 0.0;
+                self.id[u] = object_id::NONE;
+                self.cos_incidence[u] = 0.0;
+            }
+        }
+    }
 }
 
 impl RenderOutput {
