@@ -175,14 +175,11 @@ impl ErrorApplier {
     /// Prepares `model` for `scene` with `seed`.
     pub fn new(model: &ErrorModel, scene: &Scene, seed: u64) -> Self {
         let material_field = BlobField::new(seed, SALT_MATERIAL, model.materials.blob_size_m);
-        let mm = model.materials.clone();
-        let sun = model.sunlight.clone();
+        let (mm, sun) = (&model.materials, &model.sunlight);
         ErrorApplier {
-            specular_threshold: ByRange::new(|z| {
-                material_field.threshold(specular_dropout(&mm, z))
-            }),
+            specular_threshold: ByRange::new(|z| material_field.threshold(specular_dropout(mm, z))),
             ir_absorbing_threshold: material_field.threshold(mm.ir_absorbing_dropout),
-            sun_range_term: ByRange::new(|z| sun_range_term(&sun, z)),
+            sun_range_term: ByRange::new(|z| sun_range_term(sun, z)),
             model: model.clone(),
             seed,
             materials: scene.obstacles.iter().map(|o| o.material).collect(),
@@ -351,10 +348,7 @@ impl ErrorApplier {
             height: render.z_m.len() / w,
         };
         let plain = &mut scratch.plain;
-        let (bw, bh) = (
-            w.div_ceil(BLOCK),
-            render.z_m.len().div_ceil(w).div_ceil(BLOCK),
-        );
+        let (bw, bh) = (w.div_ceil(BLOCK), frame.height.div_ceil(BLOCK));
         plain.clear();
         plain.resize(bw * bh, false);
         if self.plain_blocks_possible() {
@@ -404,15 +398,11 @@ impl ErrorApplier {
         if !m.lateral_jitter.enabled {
             return (!m.materials.enabled || self.all_diffuse) && !self.sunlit_scene();
         }
-        if !edges.block_is_smooth(bx, by) {
+        let Some(id) = edges.smooth_id(bx, by) else {
             return false;
-        }
+        };
         let materials_matter = m.materials.enabled && !self.all_diffuse;
-        if materials_matter
-            && edges
-                .smooth_id(bx, by)
-                .is_none_or(|id| self.material(id) != Material::Diffuse)
-        {
+        if materials_matter && self.material(id) != Material::Diffuse {
             return false;
         }
         !self.sunlit_scene() || !self.block_may_be_sunlit(frame, ctx, bx, by)
@@ -552,7 +542,7 @@ impl ErrorApplier {
         }
         let mat = self.material(r.id[sidx]);
         let need_mat = m.materials.enabled && mat != Material::Diffuse;
-        let need_sun = m.sunlight.enabled && !self.sun.is_empty();
+        let need_sun = self.sunlit_scene();
         if need_mat || need_sun {
             let ray = frame.ray_0 + frame.ray_u * su as f64 + frame.ray_v * sv as f64;
             let p = ctx.pose.position_m + ray * z;

@@ -49,12 +49,6 @@ impl EdgeBlocks {
         (!self.near[b]).then(|| self.ids[b])
     }
 
-    /// Whether no jitter can change the pixels of block (bx, by).
-    #[inline]
-    pub fn block_is_smooth(&self, bx: usize, by: usize) -> bool {
-        !self.near[by * self.blocks_x + bx]
-    }
-
     /// Nearest and farthest depth in block (bx, by)'s grown window, metres.
     #[inline]
     pub fn depth_range(&self, bx: usize, by: usize) -> (f32, f32) {
