@@ -12,3 +12,6 @@ mod inputs;
 
 #[path = "hostile/raycast.rs"]
 mod raycast;
+
+#[path = "hostile/validation.rs"]
+mod validation;
