@@ -251,8 +251,15 @@ impl Default for Streams {
     }
 }
 
-/// The shortest interval accepted, µs (the 400 Hz loop cannot send faster).
-pub const MIN_INTERVAL_US: u64 = 2_500;
+/// The highest stream rate honoured, Hz: ArduPilot's stream-rate parameters (`SRn_*`, which
+/// REQUEST_DATA_STREAM sets) range over 0–50 Hz, and ArduCopter's main loop schedules
+/// telemetry no faster; a faster request (REQUEST_DATA_STREAM up to 65535 Hz,
+/// SET_MESSAGE_INTERVAL down to 1 µs) is accepted and capped here, so one ground station
+/// cannot make the vehicle flood every link.
+pub const MAX_RATE_HZ: u64 = 50;
+
+/// The shortest interval accepted, µs (1 / [`MAX_RATE_HZ`]).
+pub const MIN_INTERVAL_US: u64 = 1_000_000 / MAX_RATE_HZ;
 
 impl Streams {
     /// Streams at their default rates.
@@ -274,16 +281,17 @@ impl Streams {
         self.interval_us[stream.index()]
     }
 
-    /// Sets `stream` to `interval_us` (clamped to at least [`MIN_INTERVAL_US`]) or stops
-    /// it (`None`). The stream is next sent at the next poll.
+    /// Sets `stream` to `interval_us` (clamped to at least [`MIN_INTERVAL_US`], i.e. at most
+    /// [`MAX_RATE_HZ`]) or stops it (`None`). The stream is next sent at the next poll.
     pub fn set_interval_us(&mut self, stream: Stream, interval_us: Option<u64>) {
         self.interval_us[stream.index()] = interval_us.map(|i| i.max(MIN_INTERVAL_US));
         self.next_due_us[stream.index()] = 0;
         self.recompute_earliest();
     }
 
-    /// REQUEST_DATA_STREAM: every stream of `group` at `rate_hz` when `start`, else
-    /// stopped (a rate of 0 also stops). Returns how many streams changed.
+    /// REQUEST_DATA_STREAM: every stream of `group` at `rate_hz` (capped at
+    /// [`MAX_RATE_HZ`]) when `start`, else stopped (a rate of 0 also stops). Returns how many
+    /// streams changed.
     pub fn request_data_stream(
         &mut self,
         group: MavDataStream,
@@ -619,5 +627,18 @@ mod tests {
         assert_eq!(Stream::ExtendedSysState.message_id(), 245);
         assert_eq!(Stream::from_message_id(242), Some(Stream::HomePosition));
         assert_eq!(Stream::from_message_id(0), None);
+    }
+
+    #[test]
+    fn stream_rates_are_capped_at_50_hz_as_ardupilot() {
+        let mut s = Streams::new();
+        s.request_data_stream(MavDataStream::MAV_DATA_STREAM_ALL, u16::MAX, true);
+        for st in Stream::ALL {
+            assert_eq!(s.interval_us(st), Some(20_000), "{st:?} at 65535 Hz → 50 Hz");
+        }
+        s.set_interval_us(Stream::Attitude, Some(1));
+        assert_eq!(s.interval_us(Stream::Attitude), Some(20_000), "1 µs → 20 ms");
+        s.request_data_stream(MavDataStream::MAV_DATA_STREAM_EXTRA1, 10, true);
+        assert_eq!(s.interval_us(Stream::Attitude), Some(100_000), "10 Hz kept");
     }
 }

@@ -36,11 +36,26 @@ pub enum Incoming {
 }
 
 /// Bytes waiting to be decoded; reads return `WouldBlock` when empty so the reader keeps a
-/// partial frame for later.
+/// partial frame for later. Its size is bounded by the caller (who reads from a socket only
+/// while [`FrameReader::queued`] is under the per-tick budget).
 #[derive(Default)]
 struct Inbox {
     buf: Vec<u8>,
     pos: usize,
+}
+
+impl Inbox {
+    fn push(&mut self, bytes: &[u8]) {
+        if self.pos > 0 {
+            self.buf.drain(..self.pos);
+            self.pos = 0;
+        }
+        self.buf.extend_from_slice(bytes);
+    }
+
+    fn len(&self) -> usize {
+        self.buf.len() - self.pos
+    }
 }
 
 impl Read for Inbox {
@@ -59,6 +74,14 @@ impl Read for Inbox {
         Ok(n)
     }
 }
+
+/// The longest MAVLink frame: MAVLink 2 with a 255-byte payload and a signature.
+const MAX_FRAME_SIZE: usize = ::mavlink::consts::MAX_FRAME_SIZE;
+
+/// Bytes that cannot start a frame, appended after a datagram so that a header the datagram
+/// cuts short is completed, fails its CRC and is skipped, and the parser never waits for
+/// bytes of a later datagram.
+const DATAGRAM_END: [u8; MAX_FRAME_SIZE] = [0; MAX_FRAME_SIZE];
 
 /// A MAVLink 1/2 frame reader over pushed bytes.
 pub(crate) struct FrameReader {
@@ -87,17 +110,32 @@ impl FrameReader {
 
     /// Queues received bytes.
     pub(crate) fn push(&mut self, bytes: &[u8]) {
-        self.reader.get_mut().buf.extend_from_slice(bytes);
+        self.reader.get_mut().push(bytes);
     }
 
-    /// Decodes every complete frame queued (verifying signatures when `signing` is given).
-    pub(crate) fn drain(&mut self, signing: Option<&SigningData>, out: &mut Vec<Incoming>) {
-        loop {
+    /// Bytes queued and not yet taken by the frame decoder (which itself holds at most its
+    /// fixed read-ahead buffer).
+    pub(crate) fn queued(&self) -> usize {
+        self.reader.get_ref().len()
+    }
+
+    /// Decodes up to `max_frames` complete frames queued (verifying signatures when
+    /// `signing` is given); the rest stays queued. Returns how many frames were read
+    /// (frames of unknown message ids count: they cost the same to find).
+    pub(crate) fn drain(
+        &mut self,
+        signing: Option<&SigningData>,
+        out: &mut Vec<Incoming>,
+        max_frames: usize,
+    ) -> usize {
+        let mut frames = 0;
+        while frames < max_frames {
             match self
                 .reader
                 .read_any_raw_message_signed::<MavMessage>(signing)
             {
                 Ok(raw) => {
+                    frames += 1;
                     let (header, id, payload, bytes) = raw_parts(&raw);
                     match MavMessage::parse(raw.version(), id, payload) {
                         Ok(message) => out.push(Incoming::Message {
@@ -117,6 +155,46 @@ impl FrameReader {
                 Err(MessageReadError::Io(_)) => break,
                 Err(MessageReadError::Parse(_)) => continue,
             }
+        }
+        frames
+    }
+
+    /// Decodes one datagram as a unit: every frame wholly inside it, and nothing else. A
+    /// header it cuts short (garbage, or a truncated frame) is skipped at its end instead of
+    /// waiting for the next datagram, so the parser starts each datagram empty. At most
+    /// `max_frames` frames are delivered; returns how many more were found and dropped.
+    pub(crate) fn decode_datagram(
+        &mut self,
+        datagram: &[u8],
+        signing: Option<&SigningData>,
+        out: &mut Vec<Incoming>,
+        max_frames: usize,
+    ) -> usize {
+        self.push(datagram);
+        self.push(&DATAGRAM_END);
+        let first = out.len();
+        self.drain(signing, out, usize::MAX);
+        // Only the last frame can reach into the padding (nothing after it can start a
+        // frame); keep it only when the datagram holds it whole.
+        if let Some(last) = out.get(first..).and_then(<[Incoming]>::last) {
+            let raw = last.raw();
+            let whole = raw.len() <= datagram.len()
+                && datagram.windows(raw.len()).rev().any(|w| w == raw);
+            if !whole {
+                out.pop();
+            }
+        }
+        let dropped = (out.len() - first).saturating_sub(max_frames);
+        out.truncate(out.len() - dropped);
+        dropped
+    }
+}
+
+impl Incoming {
+    /// The frame as received.
+    pub fn raw(&self) -> &[u8] {
+        match self {
+            Incoming::Message { raw, .. } | Incoming::Undecodable { raw, .. } => raw,
         }
     }
 }

@@ -9,19 +9,30 @@
 //! caller can answer it.
 //!
 //! A host that is not given binds 127.0.0.1 (`tcpin:5760` = `tcpin:127.0.0.1:5760`).
+//!
+//! Whatever a peer sends, each [`Transports::receive`] (one per 400 Hz control tick) reads a
+//! bounded amount from each peer and link ([`budget`]): a flood on one link cannot stop the
+//! control loop or starve another client; TCP clients beyond [`budget::MAX_TCP_CLIENTS`] are
+//! refused; each UDP peer has its own parser and every datagram is decoded on its own.
+//! [`Transports::stats`] counts what was received, deferred, dropped and refused, and
+//! [`Transports::take_flood_onsets`] reports each flood episode once.
 
 pub mod address;
+pub mod budget;
 mod decoder;
 pub mod signing;
 mod tcp;
 mod udp;
 
 pub use address::{Address, Kind};
+pub use budget::{FloodOnset, LinkStats};
 pub use decoder::Incoming;
 
 use ::mavlink::dialects::ardupilotmega::MavMessage;
 use ::mavlink::{MavHeader, MavlinkVersion, SigningConfig, SigningData};
+use budget::FloodTracker;
 use decoder::FrameReader;
+use std::net::SocketAddr;
 
 /// A transport failure.
 #[derive(Debug, thiserror::Error)]
@@ -34,13 +45,14 @@ pub enum TransportError {
         /// What is wrong with it.
         reason: String,
     },
-    /// A socket could not be opened.
-    #[error("{address}: {source}")]
+    /// A socket could not be opened (the address is in use, not local, not permitted).
+    /// The cause is part of the message, not a separate source, so it is said once.
+    #[error("cannot open MAVLink link {address}: {}", describe_io(.cause))]
     Io {
         /// The address being opened.
         address: String,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The signing key could not be read.
     #[error("signing key {path}: {reason}")]
@@ -53,6 +65,21 @@ pub enum TransportError {
     /// A message could not be encoded.
     #[error("MAVLink encode failed: {0}")]
     Encode(String),
+}
+
+/// The OS error in words, with a hint for the common case of a port already taken.
+fn describe_io(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::AddrInUse => {
+            "the address is already in use (another landsim serve, SITL or ground station \
+             listening there? pick another port, or port 0 for a free one)"
+                .to_string()
+        }
+        std::io::ErrorKind::AddrNotAvailable => {
+            "the address is not one of this machine's (bind 127.0.0.1 or 0.0.0.0)".to_string()
+        }
+        _ => e.to_string(),
+    }
 }
 
 /// Signing settings: the 32-byte secret, and whether unsigned frames are accepted.
@@ -71,7 +98,12 @@ enum Link {
 }
 
 impl Link {
-    fn receive(&mut self, signing: Option<&SigningData>, out: &mut Vec<Incoming>) {
+    /// Receives within budget; returns the first peer that reached its budget.
+    fn receive(
+        &mut self,
+        signing: Option<&SigningData>,
+        out: &mut Vec<Incoming>,
+    ) -> Option<SocketAddr> {
         match self {
             Link::Udp(l) => l.receive(signing, out),
             Link::Tcp(l) => l.receive(signing, out),
@@ -91,13 +123,51 @@ impl Link {
             Link::Tcp(l) => l.peers(),
         }
     }
+
+    fn stats(&self) -> &LinkStats {
+        match self {
+            Link::Udp(l) => l.stats(),
+            Link::Tcp(l) => l.stats(),
+        }
+    }
+
+    /// What happens to input over budget on this kind of link (for the flood event).
+    fn excess(&self) -> &'static str {
+        match self {
+            Link::Udp(_) => "the excess is dropped (UDP)",
+            Link::Tcp(_) => "the excess waits in the kernel (TCP back-pressure)",
+        }
+    }
+}
+
+/// Flood onsets kept until taken; one per link per quiet second at most, so this holds
+/// seconds of them for a caller that never takes them.
+const MAX_QUEUED_ONSETS: usize = 64;
+
+/// One open link with its flood bookkeeping.
+struct Open {
+    address: Address,
+    link: Link,
+    flood: FloodTracker,
+    episodes: u64,
+}
+
+impl Open {
+    /// The address with the port actually bound.
+    fn describe(&self) -> String {
+        match &self.link {
+            Link::Udp(u) => u.describe(&self.address),
+            Link::Tcp(t) => t.describe(&self.address),
+        }
+    }
 }
 
 /// Every open link, sending and receiving as one.
 pub struct Transports {
-    links: Vec<(Address, Link)>,
+    links: Vec<Open>,
     signing: Option<SigningData>,
     scratch: Vec<u8>,
+    onsets: Vec<FloodOnset>,
 }
 
 impl std::fmt::Debug for Transports {
@@ -108,7 +178,7 @@ impl std::fmt::Debug for Transports {
                 &self
                     .links
                     .iter()
-                    .map(|(a, _)| a.to_string())
+                    .map(|o| o.address.to_string())
                     .collect::<Vec<_>>(),
             )
             .field("signing", &self.signing.is_some())
@@ -124,16 +194,21 @@ impl Transports {
     ) -> Result<Transports, TransportError> {
         let mut links = Vec::with_capacity(addresses.len());
         for a in addresses {
-            let io = |source| TransportError::Io {
+            let io = |cause| TransportError::Io {
                 address: a.to_string(),
-                source,
+                cause,
             };
             let link = match a.kind {
                 Kind::UdpOut => Link::Udp(udp::UdpLink::udpout(a.socket).map_err(io)?),
                 Kind::UdpIn => Link::Udp(udp::UdpLink::udpin(a.socket).map_err(io)?),
                 Kind::TcpIn => Link::Tcp(tcp::TcpLink::listen(a.socket).map_err(io)?),
             };
-            links.push((a.clone(), link));
+            links.push(Open {
+                address: a.clone(),
+                link,
+                flood: FloodTracker::default(),
+                episodes: 0,
+            });
         }
         let signing = signing.map(|s| {
             SigningData::from_config(SigningConfig::new(s.key, 0, true, s.allow_unsigned))
@@ -142,32 +217,58 @@ impl Transports {
             links,
             signing,
             scratch: Vec::with_capacity(300),
+            onsets: Vec::new(),
         })
     }
 
     /// The addresses as opened, with the port actually bound (useful with port 0).
     pub fn local_addresses(&self) -> Vec<String> {
-        self.links
-            .iter()
-            .map(|(a, l)| match l {
-                Link::Udp(u) => u.describe(a),
-                Link::Tcp(t) => t.describe(a),
-            })
-            .collect()
+        self.links.iter().map(Open::describe).collect()
     }
 
     /// Connected peers over all links (TCP clients, UDP peers heard from or targeted).
     pub fn peers(&self) -> usize {
-        self.links.iter().map(|(_, l)| l.peers()).sum()
+        self.links.iter().map(|o| o.link.peers()).sum()
     }
 
-    /// Everything received since the last call, on every link.
+    /// What each link received and refused so far, in the order opened (addresses as
+    /// bound).
+    pub fn stats(&self) -> Vec<LinkStats> {
+        self.local_addresses()
+            .into_iter()
+            .zip(&self.links)
+            .map(|(address, o)| LinkStats {
+                address,
+                flood_episodes: o.episodes,
+                ..o.link.stats().clone()
+            })
+            .collect()
+    }
+
+    /// What was received since the last call on every link, within each peer's and link's
+    /// per-tick budget ([`budget`]); call once per control tick.
     pub fn receive(&mut self) -> Vec<Incoming> {
         let mut out = Vec::new();
-        for (_, l) in &mut self.links {
-            l.receive(self.signing.as_ref(), &mut out);
+        for o in &mut self.links {
+            let hit = o.link.receive(self.signing.as_ref(), &mut out);
+            if o.flood.end_tick(hit.is_some()) {
+                o.episodes += 1;
+                if let (Some(peer), true) = (hit, self.onsets.len() < MAX_QUEUED_ONSETS) {
+                    self.onsets.push(FloodOnset {
+                        link: o.describe(),
+                        peer,
+                        excess: o.link.excess(),
+                    });
+                }
+            }
         }
         out
+    }
+
+    /// The flood episodes that started since the last call: one per link per episode
+    /// (budget hits with less than [`budget::FLOOD_QUIET_TICKS`] quiet ticks between).
+    pub fn take_flood_onsets(&mut self) -> Vec<FloodOnset> {
+        std::mem::take(&mut self.onsets)
     }
 
     /// Encodes `msg` as MAVLink 2 (signed when configured), sends it on every link and
@@ -182,16 +283,16 @@ impl Transports {
             self.signing.as_ref(),
         )
         .map_err(|e| TransportError::Encode(e.to_string()))?;
-        for (_, l) in &mut self.links {
-            l.send(&self.scratch);
+        for o in &mut self.links {
+            o.link.send(&self.scratch);
         }
         Ok(&self.scratch)
     }
 
     /// Sends already-encoded bytes on every link.
     pub fn send_raw(&mut self, bytes: &[u8]) {
-        for (_, l) in &mut self.links {
-            l.send(bytes);
+        for o in &mut self.links {
+            o.link.send(bytes);
         }
     }
 }
@@ -227,7 +328,16 @@ impl StreamDecoder {
     pub fn feed(&mut self, bytes: &[u8]) -> Vec<Incoming> {
         let mut out = Vec::new();
         self.inner.push(bytes);
-        self.inner.drain(None, &mut out);
+        self.inner.drain(None, &mut out, usize::MAX);
+        out
+    }
+
+    /// Decodes `datagram` as one UDP datagram: only frames wholly inside it, none waiting
+    /// for later bytes (what a `udpin` link does with each datagram of a peer).
+    pub fn feed_datagram(&mut self, datagram: &[u8]) -> Vec<Incoming> {
+        let mut out = Vec::new();
+        self.inner
+            .decode_datagram(datagram, None, &mut out, usize::MAX);
         out
     }
 }

@@ -1,18 +1,21 @@
-//! `tcpin`: a TCP listener accepting any number of clients (as ArduPilot SITL on 5760).
+//! `tcpin`: a TCP listener serving up to [`MAX_TCP_CLIENTS`] clients at once (ArduPilot SITL
+//! on 5760 serves one), each read within its per-tick budget.
 
 use std::io::{ErrorKind, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 
 use ::mavlink::SigningData;
 
+use super::budget::{
+    LinkStats, PeerBudget, ACCEPTS_PER_TICK, LINK_FRAMES_PER_TICK, MAX_PENDING_OUTPUT,
+    MAX_TCP_CLIENTS,
+};
 use super::decoder::{FrameReader, Incoming};
 use super::Address;
 
-/// Bytes queued for a slow client before it is dropped.
-const MAX_PENDING: usize = 1 << 20;
-
 struct Client {
     stream: TcpStream,
+    peer: SocketAddr,
     reader: FrameReader,
     pending: Vec<u8>,
     alive: bool,
@@ -38,12 +41,62 @@ impl Client {
             }
         }
     }
+
+    /// Reads and decodes within this tick's budget; returns whether the budget was reached
+    /// with input left unread or undecoded.
+    fn receive(
+        &mut self,
+        buf: &mut [u8],
+        signing: Option<&SigningData>,
+        out: &mut Vec<Incoming>,
+        frames_allowed: usize,
+        stats: &mut LinkStats,
+    ) -> bool {
+        let mut budget = PeerBudget::default();
+        let mut hit = false;
+        // Read only up to a tick's worth, counting what is still queued from earlier ticks:
+        // the inbox stays within the budget and the rest waits in the kernel, which slows
+        // the sender down (TCP back-pressure).
+        loop {
+            let room = budget.bytes_left().saturating_sub(self.reader.queued());
+            if room == 0 {
+                hit = true;
+                break;
+            }
+            let n = room.min(buf.len());
+            match self.stream.read(&mut buf[..n]) {
+                Ok(0) => {
+                    self.alive = false;
+                    break;
+                }
+                Ok(got) => {
+                    budget.bytes += got;
+                    stats.bytes_received += got as u64;
+                    self.reader.push(&buf[..got]);
+                }
+                Err(e) if e.kind() == ErrorKind::WouldBlock => break,
+                Err(e) if e.kind() == ErrorKind::Interrupted => {}
+                Err(_) => {
+                    self.alive = false;
+                    break;
+                }
+            }
+        }
+        let max = frames_allowed.min(budget.frames_left());
+        let before = out.len();
+        let frames = self.reader.drain(signing, out, max);
+        stats.frames_received += (out.len() - before) as u64;
+        hit || (max > 0 && frames == max)
+    }
 }
 
 pub(crate) struct TcpLink {
     listener: TcpListener,
     clients: Vec<Client>,
+    /// Which client reads first this tick (turns rotate).
+    first: usize,
     buf: Vec<u8>,
+    stats: LinkStats,
 }
 
 impl TcpLink {
@@ -53,7 +106,9 @@ impl TcpLink {
         Ok(TcpLink {
             listener,
             clients: Vec::new(),
+            first: 0,
             buf: vec![0; 16384],
+            stats: LinkStats::default(),
         })
     }
 
@@ -68,48 +123,77 @@ impl TcpLink {
         self.clients.len()
     }
 
+    pub(crate) fn stats(&self) -> &LinkStats {
+        &self.stats
+    }
+
+    /// Accepts waiting connections (at most [`ACCEPTS_PER_TICK`]); those over the client
+    /// limit are closed at once.
     fn accept(&mut self) {
-        while let Ok((stream, _)) = self.listener.accept() {
+        for _ in 0..ACCEPTS_PER_TICK {
+            let Ok((stream, peer)) = self.listener.accept() else {
+                return;
+            };
+            if self.clients.len() >= MAX_TCP_CLIENTS {
+                self.stats.clients_refused += 1;
+                let _ = stream.shutdown(std::net::Shutdown::Both);
+                continue;
+            }
             if stream.set_nonblocking(true).is_err() {
                 continue;
             }
             let _ = stream.set_nodelay(true);
+            self.stats.clients_accepted += 1;
             self.clients.push(Client {
                 stream,
+                peer,
                 reader: FrameReader::new(),
                 pending: Vec::new(),
                 alive: true,
             });
+            self.stats.max_peers = self.stats.max_peers.max(self.clients.len() as u64);
         }
     }
 
-    pub(crate) fn receive(&mut self, signing: Option<&SigningData>, out: &mut Vec<Incoming>) {
+    /// Receives within budget; returns the first client that reached its budget.
+    pub(crate) fn receive(
+        &mut self,
+        signing: Option<&SigningData>,
+        out: &mut Vec<Incoming>,
+    ) -> Option<SocketAddr> {
         self.accept();
-        for c in &mut self.clients {
-            loop {
-                match c.stream.read(&mut self.buf) {
-                    Ok(0) => {
-                        c.alive = false;
-                        break;
-                    }
-                    Ok(n) => c.reader.push(&self.buf[..n]),
-                    Err(e) if e.kind() == ErrorKind::WouldBlock => break,
-                    Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                    Err(_) => {
-                        c.alive = false;
-                        break;
-                    }
-                }
+        let n = self.clients.len();
+        let mut first_hit = None;
+        let mut link_frames = 0;
+        for k in 0..n {
+            let c = &mut self.clients[(self.first + k) % n];
+            let before = out.len();
+            let hit = c.receive(
+                &mut self.buf,
+                signing,
+                out,
+                LINK_FRAMES_PER_TICK - link_frames,
+                &mut self.stats,
+            );
+            link_frames += out.len() - before;
+            if hit {
+                self.stats.budget_hits += 1;
+                first_hit.get_or_insert(c.peer);
             }
-            c.reader.drain(signing, out);
+            if link_frames >= LINK_FRAMES_PER_TICK {
+                break;
+            }
         }
+        self.first = if n == 0 { 0 } else { (self.first + 1) % n };
         self.clients.retain(|c| c.alive);
+        first_hit
     }
 
     pub(crate) fn send(&mut self, bytes: &[u8]) {
         for c in &mut self.clients {
-            if c.pending.len() + bytes.len() > MAX_PENDING {
+            if c.pending.len() + bytes.len() > MAX_PENDING_OUTPUT {
                 c.alive = false;
+                self.stats.clients_dropped += 1;
                 continue;
             }
             c.pending.extend_from_slice(bytes);
