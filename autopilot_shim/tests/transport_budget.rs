@@ -113,12 +113,18 @@ fn a_flooding_tcp_client_gets_its_budget_and_another_client_passes_at_once() {
             );
             seen += from_system(&got, 7);
             if seen > 0 {
-                assert!(tick < 5, "round {round}: the good frame waited {tick} ticks");
+                assert!(
+                    tick < 5,
+                    "round {round}: the good frame waited {tick} ticks"
+                );
                 break;
             }
             std::thread::sleep(Duration::from_millis(1));
         }
-        assert_eq!(seen, 1, "round {round}: the good client's frame arrived once");
+        assert_eq!(
+            seen, 1,
+            "round {round}: the good client's frame arrived once"
+        );
     }
     assert_eq!(t.take_flood_onsets().len(), 1, "one flood episode");
     stop.store(true, Ordering::Relaxed);
@@ -145,9 +151,14 @@ fn flood_counters_and_one_onset_per_episode() {
             break;
         }
     }
-    assert_eq!(frames, 3000, "everything arrives, deferred, none lost (TCP)");
+    assert_eq!(
+        frames, 3000,
+        "everything arrives, deferred, none lost (TCP)"
+    );
     assert_eq!(onsets.len(), 1, "one episode: {onsets:?}");
-    assert!(onsets[0].to_string().starts_with("link_flooded: tcpin:127.0.0.1:"));
+    assert!(onsets[0]
+        .to_string()
+        .starts_with("link_flooded: tcpin:127.0.0.1:"));
     let stats = &t.stats()[0];
     assert_eq!(stats.frames_received, 3000);
     assert_eq!(stats.bytes_received as usize, burst.len());
@@ -243,7 +254,11 @@ fn a_frame_split_over_two_datagrams_is_not_reassembled() {
     for cut in 1..frame.len() {
         assert!(d.feed_datagram(&frame[..cut]).is_empty(), "cut {cut}");
         assert!(d.feed_datagram(&frame[cut..]).is_empty(), "cut {cut}");
-        assert_eq!(d.feed_datagram(&frame).len(), 1, "a whole one still decodes");
+        assert_eq!(
+            d.feed_datagram(&frame).len(),
+            1,
+            "a whole one still decodes"
+        );
     }
 }
 

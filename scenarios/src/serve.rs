@@ -7,7 +7,11 @@
 //! links hold, hands it to the endpoint, and sends the replies, the autopilot's own messages
 //! and the due telemetry streams. Between ticks the loop sleeps so that simulated time runs
 //! at `speedup` × wall time (it never runs ahead; when the machine cannot keep up it runs as
-//! fast as it can).
+//! fast as it can). The worst lag behind that paced clock is reported (`max_wall_lag_s`),
+//! with what each link received, deferred, dropped and refused (`links`) and a
+//! `link_flooded` event whenever a link reaches its receive budget after a quiet second.
+//! The links read a bounded amount per tick whatever peers send
+//! ([`autopilot_shim::transport::budget`]), so a flood on one cannot hold up the loop.
 //!
 //! The serve loop is the one place here that reads the wall clock — for pacing only; the
 //! simulation itself stays deterministic in its inputs, and those now include packet arrival
@@ -133,7 +137,14 @@ impl Session {
     fn control_tick(&mut self, ap: &mut Autopilot, now: f64) -> Result<(), ServeError> {
         let stamp = sim_time_to_tlog_us(now);
         let time_us = (now * 1e6).round() as u64;
-        for incoming in self.transports.receive() {
+        let received = self.transports.receive();
+        for onset in self.transports.take_flood_onsets() {
+            self.events.push(Event {
+                time_s: now,
+                text: onset.to_string(),
+            });
+        }
+        for incoming in received {
             match incoming {
                 Incoming::Message {
                     header,
@@ -186,8 +197,9 @@ pub fn serve(
         return Err(ServeError::Speedup(options.speedup));
     }
     let seed = options.seed.unwrap_or(scenario.file.seed);
-    let mut sim = VehicleSim::new(scenario, seed)?;
+    // The links first: a port already taken fails before any other work.
     let transports = Transports::open(&options.addresses, options.signing.as_ref())?;
+    let mut sim = VehicleSim::new(scenario, seed)?;
     let tlog = match &options.tlog {
         Some(path) => Some(TlogWriter::create(path).map_err(|source| ServeError::Tlog {
             path: path.clone(),
@@ -210,6 +222,7 @@ pub fn serve(
         .map(|d| (d.max(0.0) * f64::from(PHYSICS_HZ)).ceil() as u64);
     let mut samples = Vec::new();
     let wall = Instant::now();
+    let mut max_lag_s: f64 = 0.0;
     let mut stop_reason = "stopped".to_string();
     loop {
         let tick = sim.plant().tick();
@@ -233,6 +246,9 @@ pub fn serve(
             let ahead = sim.time_s() / options.speedup - wall.elapsed().as_secs_f64();
             if ahead > 0.0 {
                 std::thread::sleep(Duration::from_secs_f64(ahead.min(0.1)));
+            } else {
+                // Behind the paced clock: the simulated world is late by this much.
+                max_lag_s = max_lag_s.max(-ahead);
             }
         }
     }
@@ -279,6 +295,8 @@ pub fn serve(
         mavlink_packets: session.packets,
         events: session.events,
         landsim_version: env!("CARGO_PKG_VERSION").to_string(),
+        max_wall_lag_s: Some(max_lag_s),
+        links: Some(session.transports.stats()),
     };
     Ok(ServeOutput { result, samples })
 }

@@ -4,7 +4,7 @@
 use super::{bad_input, Verdict};
 use anyhow::Context;
 use autopilot_shim::mavlink::streams::GeoOrigin;
-use autopilot_shim::transport::{signing::load_key, Address, Signing};
+use autopilot_shim::transport::{signing::load_key, Address, Signing, TransportError};
 use scenarios::format;
 use scenarios::serve::{self, ServeOptions};
 use std::path::PathBuf;
@@ -127,7 +127,7 @@ pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
         ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
             .context("installing the Ctrl-C handler")?;
     }
-    let output = serve::serve(&scenario, &options, &stop, |bound| {
+    let served = serve::serve(&scenario, &options, &stop, |bound| {
         for a in bound {
             println!("listening {a}");
         }
@@ -137,8 +137,20 @@ pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
         );
         use std::io::Write;
         let _ = std::io::stdout().flush();
-    })
-    .with_context(|| format!("serving {}", args.scenario.display()))?;
+    });
+    let output = match served {
+        Ok(output) => output,
+        // A link that cannot be opened (port in use, foreign address) is bad input, found
+        // before the flight starts; the message names the address once.
+        Err(e @ serve::ServeError::Transport(TransportError::Io { .. })) => {
+            return Err(bad_input(e.to_string()))
+        }
+        Err(e) => {
+            return Err(
+                anyhow::Error::new(e).context(format!("serving {}", args.scenario.display()))
+            )
+        }
+    };
     let files = scenarios::report::write_run(&out, &output.result, &output.samples)?;
     super::run::print_summary(&output.result);
     println!("wrote {}", files.result.display());

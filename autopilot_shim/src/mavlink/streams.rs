@@ -634,10 +634,18 @@ mod tests {
         let mut s = Streams::new();
         s.request_data_stream(MavDataStream::MAV_DATA_STREAM_ALL, u16::MAX, true);
         for st in Stream::ALL {
-            assert_eq!(s.interval_us(st), Some(20_000), "{st:?} at 65535 Hz → 50 Hz");
+            assert_eq!(
+                s.interval_us(st),
+                Some(20_000),
+                "{st:?} at 65535 Hz → 50 Hz"
+            );
         }
         s.set_interval_us(Stream::Attitude, Some(1));
-        assert_eq!(s.interval_us(Stream::Attitude), Some(20_000), "1 µs → 20 ms");
+        assert_eq!(
+            s.interval_us(Stream::Attitude),
+            Some(20_000),
+            "1 µs → 20 ms"
+        );
         s.request_data_stream(MavDataStream::MAV_DATA_STREAM_EXTRA1, 10, true);
         assert_eq!(s.interval_us(Stream::Attitude), Some(100_000), "10 Hz kept");
     }

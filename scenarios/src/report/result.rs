@@ -83,6 +83,15 @@ pub struct RunResult {
     pub events: Vec<Event>,
     /// The landsim version that produced the result.
     pub landsim_version: String,
+    /// `landsim serve` only: the worst lag of simulated time behind the paced wall clock over
+    /// the session, seconds (excluded from determinism comparisons). The mean
+    /// `real_time_factor` hides a stall that is caught up later; this does not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_wall_lag_s: Option<f64>,
+    /// `landsim serve` only: per network link, what was received, deferred or dropped over
+    /// its receive budget, and refused (see `autopilot_shim::transport::budget`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub links: Option<Vec<autopilot_shim::transport::LinkStats>>,
 }
 
 impl RunResult {

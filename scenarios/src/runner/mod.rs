@@ -512,6 +512,8 @@ impl Runner {
             mavlink_packets: self.clients.gcs.packets_sent() + self.clients.vehicle.packets_sent(),
             events: std::mem::take(&mut self.clients.events),
             landsim_version: env!("CARGO_PKG_VERSION").to_string(),
+            max_wall_lag_s: None,
+            links: None,
         };
         Ok(RunOutput {
             result,
