@@ -91,6 +91,21 @@ impl Served {
     }
 
     /// Waits (bounded) for the session to end by its duration; returns `result.json`.
+    /// The server's resident memory now, MiB (Linux; `None` elsewhere).
+    fn rss_mib(&self) -> Option<f64> {
+        let pid = self.child.as_ref()?.id();
+        let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+        let kb: f64 = status
+            .lines()
+            .find_map(|l| l.strip_prefix("VmRSS:"))?
+            .trim()
+            .trim_end_matches("kB")
+            .trim()
+            .parse()
+            .ok()?;
+        Some(kb / 1024.0)
+    }
+
     fn finish(mut self, limit: Duration) -> serde_json::Value {
         let mut child = self.child.take().unwrap();
         let start = Instant::now();
@@ -195,9 +210,12 @@ impl Heard {
     }
 }
 
+/// Writes one encoded frame to the vehicle.
+type Sender = Box<dyn FnMut(&[u8]) + Send>;
+
 /// A well-behaved ground station on TCP or UDP, built on the `mavlink` crate's reader.
 struct Client {
-    send: Box<dyn FnMut(&[u8]) + Send>,
+    send: Sender,
     heard: Arc<Mutex<Heard>>,
     stop: Arc<AtomicBool>,
 }
@@ -374,6 +392,7 @@ fn a_tcp_flood_and_a_bogus_udp_peer_leave_the_other_clients_served_at_real_time(
     let bogus_sent = Arc::new(AtomicU64::new(0));
     let flooder = flood_tcp(tcp, Arc::clone(&stop));
     bogus_udp(udp, Arc::clone(&stop), Arc::clone(&bogus_sent));
+    let rss_before = served.rss_mib();
     let from = Instant::now();
     // 8 s under attack: each good client asks every 0.35 s and expects each answer within
     // 1 s (no retry): TCP by PARAM_REQUEST_READ (indices 1…), UDP by COMMAND_LONG
@@ -404,6 +423,7 @@ fn a_tcp_flood_and_a_bogus_udp_peer_leave_the_other_clients_served_at_real_time(
         std::thread::sleep(Duration::from_millis(350));
     }
     let to = Instant::now();
+    let rss_after = served.rss_mib();
     stop.store(true, Ordering::Relaxed);
     let flood_frames = flooder.join().unwrap();
     let gap_tcp = good_tcp.heard.lock().unwrap().max_heartbeat_gap_s(from, to);
@@ -437,9 +457,16 @@ fn a_tcp_flood_and_a_bogus_udp_peer_leave_the_other_clients_served_at_real_time(
         "max_wall_lag_s {lag:.4}, real_time_factor {:.3}",
         result["real_time_factor"]
     );
+    println!("server memory (VmRSS): {rss_before:?} MiB before the flood, {rss_after:?} MiB after");
     println!("tcp link: {t}");
     println!("udp link: {u}");
     println!("events: {flooded:?}");
+    if let (Some(a), Some(b)) = (rss_before, rss_after) {
+        assert!(
+            b - a < 16.0,
+            "memory grew {a:.1} → {b:.1} MiB under the flood"
+        );
+    }
     assert!(
         flood_frames > 20_000,
         "the flood was a flood: {flood_frames}"

@@ -178,8 +178,9 @@ impl FrameReader {
         // frame); keep it only when the datagram holds it whole.
         if let Some(last) = out.get(first..).and_then(<[Incoming]>::last) {
             let raw = last.raw();
-            let whole =
-                raw.len() <= datagram.len() && datagram.windows(raw.len()).rev().any(|w| w == raw);
+            let whole = !raw.is_empty()
+                && raw.len() <= datagram.len()
+                && datagram.windows(raw.len()).rev().any(|w| w == raw);
             if !whole {
                 out.pop();
             }
