@@ -153,6 +153,20 @@ pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
     };
     let files = scenarios::report::write_run(&out, &output.result, &output.samples)?;
     super::run::print_summary(&output.result);
+    if let Some(lag) = output.result.max_wall_lag_s {
+        println!("worst lag behind the wall clock {lag:.3} s");
+    }
+    for l in output.result.links.iter().flatten() {
+        println!(
+            "link {}: {} frames in, {} budget hits, {} dropped, {} clients refused, {} flood episodes",
+            l.address,
+            l.frames_received,
+            l.budget_hits,
+            l.datagrams_dropped + l.frames_dropped,
+            l.clients_refused,
+            l.flood_episodes
+        );
+    }
     println!("wrote {}", files.result.display());
     if let Some(t) = &options.tlog {
         println!("      {}", t.display());
