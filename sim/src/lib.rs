@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod kinect;
+pub mod limits;
 pub mod plant;
 pub mod rng;
 pub mod scene;

@@ -19,6 +19,7 @@
 //! scene.validate().unwrap();
 //! ```
 
+use crate::limits;
 use serde::{Deserialize, Serialize};
 
 /// How a surface behaves for the structured-light depth sensor.
@@ -364,21 +365,11 @@ impl SceneError {
     }
 }
 
-fn check_finite(field: &str, values: &[f64]) -> Result<(), SceneError> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(SceneError::new(field, "expected finite numbers"))
-    }
-}
-
-fn check_positive(field: &str, values: &[f64]) -> Result<(), SceneError> {
-    check_finite(field, values)?;
-    if values.iter().all(|v| *v > 0.0) {
-        Ok(())
-    } else {
-        Err(SceneError::new(field, "expected every value > 0"))
-    }
+/// Every value of `values` must lie in `range`; the error names `field`.
+fn check(field: &str, range: &limits::Range, values: &[f64]) -> Result<(), SceneError> {
+    range
+        .check_all(values)
+        .map_err(|message| SceneError::new(field, message))
 }
 
 impl Scene {
@@ -390,43 +381,47 @@ impl Scene {
             .unwrap_or_else(|| format!("{} {}", o.shape.kind_name(), index + 1))
     }
 
-    /// Checks the meaning of every field (positive sizes, finite numbers, well-formed meshes,
-    /// no pits on sloped ground). Returns the first problem found.
+    /// Checks the meaning of every field: each number inside its physical range
+    /// ([`crate::limits`]: positions within ±10 km, sizes and pit depths in (0, 1 km], angles
+    /// within ±360°), well-formed meshes, no pits on sloped ground. Returns the first problem
+    /// found.
     pub fn validate(&self) -> Result<(), SceneError> {
         let g = &self.ground;
-        check_finite("ground.friction", &[g.friction])?;
-        if g.friction < 0.0 {
-            return Err(SceneError::new("ground.friction", "expected a value >= 0"));
-        }
-        check_finite("ground.slope_deg", &[g.slope_deg, g.slope_direction_deg])?;
+        check("ground.friction", &limits::FRICTION, &[g.friction])?;
         if !(0.0..45.0).contains(&g.slope_deg) {
             return Err(SceneError::new(
                 "ground.slope_deg",
                 "expected a slope in [0, 45) degrees",
             ));
         }
+        check(
+            "ground.slope_direction_deg",
+            &limits::ANGLE_DEG,
+            &[g.slope_direction_deg],
+        )?;
         if self.obstacles.len() >= (object_id::DROP_OFF - 1) as usize {
             return Err(SceneError::new("obstacles", "too many obstacles"));
         }
         for (i, o) in self.obstacles.iter().enumerate() {
             let p = format!("obstacles[{i}]");
-            check_finite(&format!("{p}.center_m"), &o.shape.center())?;
-            check_finite(&format!("{p}.rpy_deg"), &o.shape.rpy_deg())?;
+            let field = |name: &str| format!("{p}.{name}");
+            check(&field("center_m"), &limits::POSITION_M, &o.shape.center())?;
+            check(&field("rpy_deg"), &limits::ANGLE_DEG, &o.shape.rpy_deg())?;
             match &o.shape {
                 Shape::Box { size_m, .. } | Shape::Ramp { size_m, .. } => {
-                    check_positive(&format!("{p}.size_m"), size_m)?
+                    check(&field("size_m"), &limits::SIZE_M, size_m)?
                 }
                 Shape::Cylinder {
                     radius_m, length_m, ..
                 } => {
-                    check_positive(&format!("{p}.radius_m"), &[*radius_m])?;
-                    check_positive(&format!("{p}.length_m"), &[*length_m])?;
+                    check(&field("radius_m"), &limits::SIZE_M, &[*radius_m])?;
+                    check(&field("length_m"), &limits::SIZE_M, &[*length_m])?;
                 }
                 Shape::Cone {
                     radius_m, height_m, ..
                 } => {
-                    check_positive(&format!("{p}.radius_m"), &[*radius_m])?;
-                    check_positive(&format!("{p}.height_m"), &[*height_m])?;
+                    check(&field("radius_m"), &limits::SIZE_M, &[*radius_m])?;
+                    check(&field("height_m"), &limits::SIZE_M, &[*height_m])?;
                 }
                 Shape::Mesh {
                     vertices_m,
@@ -435,17 +430,17 @@ impl Scene {
                 } => {
                     if vertices_m.len() < 3 || triangles.is_empty() {
                         return Err(SceneError::new(
-                            format!("{p}.triangles"),
+                            field("triangles"),
                             "expected at least 3 vertices and 1 triangle",
                         ));
                     }
                     for (j, v) in vertices_m.iter().enumerate() {
-                        check_finite(&format!("{p}.vertices_m[{j}]"), v)?;
+                        check(&field(&format!("vertices_m[{j}]")), &limits::OFFSET_M, v)?;
                     }
                     for (j, t) in triangles.iter().enumerate() {
                         if t.iter().any(|&k| k as usize >= vertices_m.len()) {
                             return Err(SceneError::new(
-                                format!("{p}.triangles[{j}]"),
+                                field(&format!("triangles[{j}]")),
                                 format!(
                                     "expected vertex indices below {} (the number of vertices)",
                                     vertices_m.len()
@@ -464,23 +459,21 @@ impl Scene {
         }
         for (i, pit) in self.pits.iter().enumerate() {
             let p = format!("pits[{i}]");
-            check_finite(&format!("{p}.center_m"), &pit.center_m)?;
-            check_positive(&format!("{p}.size_m"), &pit.size_m)?;
-            check_positive(&format!("{p}.depth_m"), &[pit.depth_m])?;
-            check_finite(&format!("{p}.yaw_deg"), &[pit.yaw_deg])?;
+            check(&format!("{p}.center_m"), &limits::POSITION_M, &pit.center_m)?;
+            check(&format!("{p}.size_m"), &limits::SIZE_M, &pit.size_m)?;
+            check(&format!("{p}.depth_m"), &limits::DEPTH_M, &[pit.depth_m])?;
+            check(&format!("{p}.yaw_deg"), &limits::ANGLE_DEG, &[pit.yaw_deg])?;
         }
         for (i, s) in self.sun_patches.iter().enumerate() {
             let p = format!("sun_patches[{i}]");
-            check_finite(&format!("{p}.center_m"), &s.center_m)?;
-            check_positive(&format!("{p}.size_m"), &s.size_m)?;
-            check_finite(&format!("{p}.irradiance_w_m2"), &[s.irradiance_w_m2])?;
-            if s.irradiance_w_m2 < 0.0 {
-                return Err(SceneError::new(
-                    format!("{p}.irradiance_w_m2"),
-                    "expected a value >= 0",
-                ));
-            }
-            check_finite(&format!("{p}.yaw_deg"), &[s.yaw_deg])?;
+            check(&format!("{p}.center_m"), &limits::POSITION_M, &s.center_m)?;
+            check(&format!("{p}.size_m"), &limits::SIZE_M, &s.size_m)?;
+            check(
+                &format!("{p}.irradiance_w_m2"),
+                &limits::IRRADIANCE_W_M2,
+                &[s.irradiance_w_m2],
+            )?;
+            check(&format!("{p}.yaw_deg"), &limits::ANGLE_DEG, &[s.yaw_deg])?;
         }
         Ok(())
     }

@@ -110,7 +110,12 @@ impl PlantConfig {
         validate::in_range("", "start_position_m", x, -900.0, 900.0)?;
         validate::in_range("", "start_position_m", y, -900.0, 900.0)?;
         validate::in_range("", "start_position_m", z, 0.0, 1000.0)?;
-        validate::finite("", "start_yaw_deg", self.start_yaw_deg)
+        validate::within(
+            "",
+            "start_yaw_deg",
+            &crate::limits::ANGLE_DEG,
+            self.start_yaw_deg,
+        )
     }
 }
 

@@ -38,26 +38,24 @@ pub fn positive(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> 
     }
 }
 
-/// `value` must be finite.
-pub fn finite(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(ParamError::new(
-            join(prefix, name),
-            "expected a finite number",
-        ))
-    }
-}
-
 /// `value` must lie in the closed interval [lo, hi].
 pub fn in_range(prefix: &str, name: &str, value: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(ParamError::new(
-            join(prefix, name),
-            format!("expected a value in [{lo}, {hi}]"),
-        ))
-    }
+    within(
+        prefix,
+        name,
+        &crate::limits::Range::closed(lo, hi, ""),
+        value,
+    )
+}
+
+/// `value` must lie in `range` (one of [`crate::limits`]'s physical ranges).
+pub fn within(
+    prefix: &str,
+    name: &str,
+    range: &crate::limits::Range,
+    value: f64,
+) -> Result<(), ParamError> {
+    range
+        .check(value)
+        .map_err(|message| ParamError::new(join(prefix, name), message))
 }
