@@ -53,17 +53,50 @@ pub fn discover(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Every (scenario, seed index) pair, scenarios outer, seeds inner.
-pub fn jobs(scenarios: &[PathBuf], seeds: u64) -> Vec<Job> {
-    scenarios
-        .iter()
-        .flat_map(|s| {
-            (0..seeds).map(move |k| Job {
-                scenario: s.clone(),
-                seed_index: k,
-            })
-        })
-        .collect()
+/// At most this many seeds per scenario (`--seeds`).
+pub const MAX_SEEDS: u64 = 10_000;
+
+/// At most this many runs in one suite (scenarios × seeds).
+pub const MAX_JOBS: usize = 1_000_000;
+
+/// A suite too large to list.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum JobsError {
+    /// The seed count is 0 or above [`MAX_SEEDS`].
+    #[error("--seeds {0}: expected 1..={MAX_SEEDS} seeds per scenario")]
+    Seeds(u64),
+    /// More runs than [`MAX_JOBS`].
+    #[error("{scenarios} scenarios × {seeds} seeds is more than {MAX_JOBS} runs")]
+    TooMany {
+        /// Scenario files.
+        scenarios: usize,
+        /// Seeds per scenario.
+        seeds: u64,
+    },
+}
+
+/// Every (scenario, seed index) pair, scenarios outer, seeds inner. Refuses a seed count
+/// outside 1..=[`MAX_SEEDS`] and a suite of more than [`MAX_JOBS`] runs before allocating.
+pub fn jobs(scenarios: &[PathBuf], seeds: u64) -> Result<Vec<Job>, JobsError> {
+    if !(1..=MAX_SEEDS).contains(&seeds) {
+        return Err(JobsError::Seeds(seeds));
+    }
+    let total = usize::try_from(seeds)
+        .ok()
+        .and_then(|k| k.checked_mul(scenarios.len()))
+        .filter(|n| *n <= MAX_JOBS)
+        .ok_or(JobsError::TooMany {
+            scenarios: scenarios.len(),
+            seeds,
+        })?;
+    let mut all = Vec::with_capacity(total);
+    for s in scenarios {
+        all.extend((0..seeds).map(|k| Job {
+            scenario: s.clone(),
+            seed_index: k,
+        }));
+    }
+    Ok(all)
 }
 
 /// The deterministic share `index` (1-based) of `count` shards: every `count`-th job.
@@ -120,7 +153,8 @@ pub fn run_loaded(
     renderer: sim::kinect::RendererChoice,
 ) -> (Entry, Option<RunResult>) {
     let scenario = scenario.clone();
-    let seed = scenario.file.seed + seed_index;
+    // Seeds wrap: `seed = u64::MAX` with a second seed index is seed 0, not an overflow.
+    let seed = scenario.file.seed.wrapping_add(seed_index);
     let dir = out.join(format!("{}-seed{seed}", scenario.name));
     let options = RunOptions {
         seed: Some(seed),
@@ -243,7 +277,7 @@ mod tests {
         let files: Vec<PathBuf> = (0..5)
             .map(|i| PathBuf::from(format!("s{i}.toml")))
             .collect();
-        let all = jobs(&files, 3);
+        let all = jobs(&files, 3).unwrap();
         assert_eq!(all.len(), 15);
         let mut seen = Vec::new();
         for i in 1..=4 {
@@ -257,6 +291,19 @@ mod tests {
             "the shards together are the whole suite, once"
         );
         assert_eq!(shard(all.clone(), 2, 4), shard(all, 2, 4), "deterministic");
+    }
+
+    #[test]
+    fn huge_seed_counts_are_refused_before_allocating() {
+        let files = vec![PathBuf::from("a.toml"), PathBuf::from("b.toml")];
+        assert_eq!(jobs(&files, u64::MAX), Err(JobsError::Seeds(u64::MAX)));
+        assert_eq!(jobs(&files, 0), Err(JobsError::Seeds(0)));
+        assert_eq!(jobs(&files, MAX_SEEDS).unwrap().len(), 20_000);
+        let many = vec![PathBuf::from("s.toml"); 101];
+        assert!(matches!(
+            jobs(&many, MAX_SEEDS),
+            Err(JobsError::TooMany { .. })
+        ));
     }
 
     #[test]

@@ -1,6 +1,16 @@
 //! `[companion]`: how the landing companion searches, decides and falls back.
 
 use serde::{Deserialize, Serialize};
+use sim::limits::{self, Range};
+
+/// The search altitude: above the ground, within the depth camera's 5 m range cap.
+const SEARCH_ALTITUDE_M: Range = Range::above(0.0, 5.0, "m");
+
+/// At most this many points on the search grid (a 1 km radius at 20 m steps).
+pub const MAX_SEARCH_POINTS: usize = 10_000;
+
+/// At most this many frames for `consistent_frames` and `abort_frames` (5.5 min at 30 Hz).
+const MAX_FRAMES: u32 = 10_000;
 
 /// What the companion does when no safe zone is found within its budget.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -77,49 +87,58 @@ impl Default for CompanionConfig {
 impl CompanionConfig {
     /// Checks the meaning of every field; errors read `field: what was expected`.
     pub fn validate(&self) -> Result<(), String> {
-        let positive = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(format!("{name}: expected a value > 0"))
-            }
+        let check = |name: &str, range: &Range, values: &[f64]| {
+            range
+                .check_all(values)
+                .map_err(|message| format!("{name}: {message}"))
         };
         self.method
             .parse::<detector::Method>()
             .map_err(|e| format!("method: {e}"))?;
         if let Some(t) = self.threshold_mm {
-            positive("threshold_mm", t)?;
+            check("threshold_mm", &limits::DEPTH_MM, &[t])?;
         }
-        positive("search_altitude_m", self.search_altitude_m)?;
-        if self.search_altitude_m > 5.0 {
-            return Err(
-                "search_altitude_m: expected at most 5 m (the depth camera's range cap)"
-                    .to_string(),
-            );
-        }
+        check(
+            "search_altitude_m",
+            &SEARCH_ALTITUDE_M,
+            &[self.search_altitude_m],
+        )?;
         if let Some(c) = self.search_center_m {
-            if !c.iter().all(|v| v.is_finite()) {
-                return Err("search_center_m: expected finite [x, y]".to_string());
-            }
+            check("search_center_m", &limits::POSITION_M, &c)?;
         }
-        positive("search_step_m", self.search_step_m)?;
-        if !(self.search_radius_m.is_finite() && self.search_radius_m >= 0.0) {
-            return Err("search_radius_m: expected a value >= 0".to_string());
+        check("search_step_m", &limits::SIZE_M, &[self.search_step_m])?;
+        check(
+            "search_radius_m",
+            &limits::DISTANCE_M,
+            &[self.search_radius_m],
+        )?;
+        // The grid of `search_points`: (2n + 1)² candidates, n = ⌊radius / step⌋.
+        let across = 2.0 * (self.search_radius_m / self.search_step_m).floor() + 1.0;
+        if across * across > MAX_SEARCH_POINTS as f64 {
+            return Err(format!(
+                "search_radius_m: a {} m radius at {} m steps is more than {MAX_SEARCH_POINTS} \
+                 search points; widen search_step_m or narrow the radius",
+                self.search_radius_m, self.search_step_m
+            ));
         }
-        if self.consistent_frames == 0 {
-            return Err("consistent_frames: expected at least 1".to_string());
+        if self.consistent_frames == 0 || self.consistent_frames > MAX_FRAMES {
+            return Err(format!("consistent_frames: expected 1..={MAX_FRAMES}"));
         }
-        positive("consistency_m", self.consistency_m)?;
-        positive("max_fit_rms_mm", self.max_fit_rms_mm)?;
-        positive("budget_s", self.budget_s)?;
-        positive("dwell_s", self.dwell_s)?;
-        positive("descent_speed_mps", self.descent_speed_mps)?;
-        positive("blind_height_m", self.blind_height_m)?;
+        check("consistency_m", &limits::SIZE_M, &[self.consistency_m])?;
+        check("max_fit_rms_mm", &limits::DEPTH_MM, &[self.max_fit_rms_mm])?;
+        check("budget_s", &limits::DURATION_S, &[self.budget_s])?;
+        check("dwell_s", &limits::DURATION_S, &[self.dwell_s])?;
+        check(
+            "descent_speed_mps",
+            &limits::SPEED_MPS,
+            &[self.descent_speed_mps],
+        )?;
+        check("blind_height_m", &limits::SIZE_M, &[self.blind_height_m])?;
         if self.blind_height_m >= self.search_altitude_m {
             return Err("blind_height_m: expected less than search_altitude_m".to_string());
         }
-        if self.abort_frames == 0 {
-            return Err("abort_frames: expected at least 1".to_string());
+        if self.abort_frames == 0 || self.abort_frames > MAX_FRAMES {
+            return Err(format!("abort_frames: expected 1..={MAX_FRAMES}"));
         }
         Ok(())
     }

@@ -32,6 +32,7 @@ use crate::format::location::{line_col, locate_field};
 use crate::format::schema::World;
 use crate::format::ScenarioError;
 use serde::{Deserialize, Serialize};
+use sim::limits;
 use std::path::{Path, PathBuf};
 
 /// A dataset scene file.
@@ -214,8 +215,10 @@ fn validate(path: &Path, source: &str, file: &DatasetSceneFile) -> Result<(), Sc
             "expected at least two [x, y] waypoints",
         ));
     }
-    if !p.waypoints_m.iter().flatten().all(|x| x.is_finite()) {
-        return Err(bad("path.waypoints_m", "expected finite [x, y] metres"));
+    for (i, w) in p.waypoints_m.iter().enumerate() {
+        limits::POSITION_M
+            .check_all(w)
+            .map_err(|m| bad(&format!("path.waypoints_m[{i}]"), &m))?;
     }
     if p.waypoints_m.windows(2).any(|w| w[0] == w[1]) {
         return Err(bad(
@@ -232,15 +235,17 @@ fn validate(path: &Path, source: &str, file: &DatasetSceneFile) -> Result<(), Sc
             "expected an angle in (0, 90] degrees below the horizon",
         ));
     }
-    for (field, v) in [
-        ("path.speed_mps", p.speed_mps),
-        ("path.frame_interval_s", p.frame_interval_s),
-        ("path.roll_period_s", p.roll_period_s),
-        ("path.pitch_period_s", p.pitch_period_s),
+    for (field, range, v) in [
+        ("path.speed_mps", &limits::SPEED_MPS, p.speed_mps),
+        (
+            "path.frame_interval_s",
+            &limits::DURATION_S,
+            p.frame_interval_s,
+        ),
+        ("path.roll_period_s", &limits::DURATION_S, p.roll_period_s),
+        ("path.pitch_period_s", &limits::DURATION_S, p.pitch_period_s),
     ] {
-        if !positive(v) {
-            return Err(bad(field, "expected a value > 0"));
-        }
+        range.check(v).map_err(|m| bad(field, &m))?;
     }
     if !(p.roll_amplitude_deg.is_finite() && (0.0..=60.0).contains(&p.roll_amplitude_deg)) {
         return Err(bad(

@@ -4,6 +4,7 @@
 use super::location::{line_col, locate_field, LineCol};
 use super::schema::{MissionStep, ScenarioFile};
 use autopilot_shim::params::Params;
+use sim::limits::{self, Range};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -68,16 +69,37 @@ impl ScenarioError {
     }
 }
 
-/// Reads and checks the scenario at `path`.
+/// Reads and checks the scenario at `path`. A scenario with nothing to fly (no
+/// `[[mission]]` steps and no `[companion]`) is an error; see [`load_world`] for `serve`.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+    load_as(path, Needs::Mission)
+}
+
+/// Like [`load`], for a scenario whose mission is flown by someone else (`serve`: the ground
+/// station flies): a scenario that only describes the world and the vehicle is accepted.
+pub fn load_world(path: &Path) -> Result<Scenario, ScenarioError> {
+    load_as(path, Needs::World)
+}
+
+fn load_as(path: &Path, needs: Needs) -> Result<Scenario, ScenarioError> {
     let source = std::fs::read_to_string(path).map_err(|e| ScenarioError::io(path, &e))?;
-    parse(path, &source)
+    parse_as(path, &source, needs)
 }
 
 /// Parses and checks scenario text; `path` is used for messages and to resolve `parm_file`.
+/// A scenario with nothing to fly is an error, as in [`load`].
 pub fn parse(path: &Path, source: &str) -> Result<Scenario, ScenarioError> {
+    parse_as(path, source, Needs::Mission)
+}
+
+/// Parses and checks scenario text as [`load_world`] does (no mission needed).
+pub fn parse_world(path: &Path, source: &str) -> Result<Scenario, ScenarioError> {
+    parse_as(path, source, Needs::World)
+}
+
+fn parse_as(path: &Path, source: &str, needs: Needs) -> Result<Scenario, ScenarioError> {
     let file: ScenarioFile = toml::from_str(source).map_err(|e| parse_error(path, source, &e))?;
-    validate(path, source, &file)?;
+    validate(path, source, &file, needs)?;
     let params = resolve_params(path, source, &file)?;
     let name = file.name.clone().unwrap_or_else(|| {
         path.file_stem()
@@ -142,29 +164,68 @@ fn prefixed_error(
     ScenarioError::invalid(path, source, &field, message)
 }
 
-fn positive_finite(x: f64) -> bool {
-    x.is_finite() && x > 0.0
+/// Range checks of one scenario text: every field goes through [`Fields::check`], so a new
+/// field is one line and every message reads `file:line:col: field: expected a value in …`.
+struct Fields<'a> {
+    path: &'a Path,
+    source: &'a str,
+}
+
+impl Fields<'_> {
+    /// Every value of `values` (one number, or the components of a vector) must lie in
+    /// `range`.
+    fn check(&self, field: &str, range: &Range, values: &[f64]) -> Result<(), ScenarioError> {
+        range
+            .check_all(values)
+            .map_err(|message| ScenarioError::invalid(self.path, self.source, field, message))
+    }
+
+    /// [`Fields::check`] for an optional field.
+    fn check_opt(
+        &self,
+        field: &str,
+        range: &Range,
+        value: Option<f64>,
+    ) -> Result<(), ScenarioError> {
+        value.map_or(Ok(()), |v| self.check(field, range, &[v]))
+    }
+}
+
+/// Whether a scenario must give the vehicle something to do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Needs {
+    /// `run`, `suite`, `render`, `dataset`: a `[[mission]]` or a `[companion]` flies.
+    Mission,
+    /// `serve`: a ground station flies, the scenario supplies only the world and vehicle.
+    World,
 }
 
 /// Meaning checks that the schema cannot express.
-fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), ScenarioError> {
+fn validate(
+    path: &Path,
+    source: &str,
+    file: &ScenarioFile,
+    needs: Needs,
+) -> Result<(), ScenarioError> {
+    let f = Fields { path, source };
+    if needs == Needs::Mission && file.mission.is_empty() && file.companion.is_none() {
+        return Err(ScenarioError::invalid(
+            path,
+            source,
+            "mission",
+            "no mission, no companion: the scenario has nothing to fly; add [[mission]] \
+             steps or a [companion] table",
+        ));
+    }
     let v = &file.vehicle;
-    if !v.start_position_m.iter().all(|x| x.is_finite()) || v.start_position_m[2] < 0.0 {
-        return Err(ScenarioError::invalid(
-            path,
-            source,
-            "vehicle.start_position_m",
-            "expected finite [x, y, height] with height >= 0",
-        ));
-    }
-    if !v.start_yaw_deg.is_finite() {
-        return Err(ScenarioError::invalid(
-            path,
-            source,
-            "vehicle.start_yaw_deg",
-            "expected a finite angle in degrees",
-        ));
-    }
+    let [x, y, z] = v.start_position_m;
+    f.check("vehicle.start_position_m", &limits::POSITION_M, &[x, y])?;
+    f.check("vehicle.start_position_m", &START_HEIGHT_M, &[z])?;
+    f.check(
+        "vehicle.start_yaw_deg",
+        &limits::ANGLE_DEG,
+        &[v.start_yaw_deg],
+    )?;
     let param_error =
         |e: sim::plant::ParamError| ScenarioError::invalid(path, source, &e.field, e.message);
     v.airframe
@@ -188,7 +249,7 @@ fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), Scenar
             .validate()
             .map_err(|e| prefixed_error(path, source, "sensors.depth_camera", &e))?;
     }
-    validate_mission(path, source, &file.mission)?;
+    validate_mission(&f, &file.mission)?;
     if let Some(companion) = &file.companion {
         companion
             .validate()
@@ -211,67 +272,60 @@ fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), Scenar
         }
     }
     if let Some(home) = &file.home {
-        let ok = (-90.0..=90.0).contains(&home.latitude_deg)
-            && (-180.0..=180.0).contains(&home.longitude_deg)
-            && home.altitude_m.is_finite();
-        if !ok {
-            return Err(ScenarioError::invalid(
-                path,
-                source,
-                "home",
-                "expected latitude_deg in [-90, 90], longitude_deg in [-180, 180], finite altitude_m",
-            ));
-        }
+        f.check(
+            "home.latitude_deg",
+            &limits::LATITUDE_DEG,
+            &[home.latitude_deg],
+        )?;
+        f.check(
+            "home.longitude_deg",
+            &limits::LONGITUDE_DEG,
+            &[home.longitude_deg],
+        )?;
+        f.check("home.altitude_m", &limits::AMSL_M, &[home.altitude_m])?;
     }
     let x = &file.expect;
-    if !positive_finite(x.time_limit_s) {
-        return Err(ScenarioError::invalid(
-            path,
-            source,
-            "expect.time_limit_s",
-            "expected a time > 0 seconds",
-        ));
-    }
-    let optional_limits = [
-        (
-            "expect.max_touchdown_vertical_speed_mps",
-            x.max_touchdown_vertical_speed_mps,
-        ),
-        ("expect.disarmed_within_s", x.disarmed_within_s),
-        (
-            "expect.hover_horizontal_rms_max_m",
-            x.hover_horizontal_rms_max_m,
-        ),
-        (
-            "expect.hover_altitude_rms_max_m",
-            x.hover_altitude_rms_max_m,
-        ),
-        (
-            "expect.min_obstacle_clearance_m",
-            x.min_obstacle_clearance_m,
-        ),
-    ];
-    for (field, value) in optional_limits {
-        if let Some(value) = value {
-            if !positive_finite(value) {
-                return Err(ScenarioError::invalid(
-                    path,
-                    source,
-                    field,
-                    "expected a limit > 0",
-                ));
-            }
-        }
-    }
+    f.check(
+        "expect.time_limit_s",
+        &limits::DURATION_S,
+        &[x.time_limit_s],
+    )?;
+    f.check_opt(
+        "expect.max_touchdown_vertical_speed_mps",
+        &limits::SPEED_MPS,
+        x.max_touchdown_vertical_speed_mps,
+    )?;
+    f.check_opt(
+        "expect.disarmed_within_s",
+        &limits::DURATION_S,
+        x.disarmed_within_s,
+    )?;
+    f.check_opt(
+        "expect.hover_horizontal_rms_max_m",
+        &limits::SIZE_M,
+        x.hover_horizontal_rms_max_m,
+    )?;
+    f.check_opt(
+        "expect.hover_altitude_rms_max_m",
+        &limits::SIZE_M,
+        x.hover_altitude_rms_max_m,
+    )?;
+    f.check_opt(
+        "expect.min_obstacle_clearance_m",
+        &limits::SIZE_M,
+        x.min_obstacle_clearance_m,
+    )?;
     if let Some(zone) = &x.touchdown_within {
-        if !positive_finite(zone.radius_m) || !zone.center_m.iter().all(|c| c.is_finite()) {
-            return Err(ScenarioError::invalid(
-                path,
-                source,
-                "expect.touchdown_within",
-                "expected a finite center_m and radius_m > 0",
-            ));
-        }
+        f.check(
+            "expect.touchdown_within.center_m",
+            &limits::POSITION_M,
+            &zone.center_m,
+        )?;
+        f.check(
+            "expect.touchdown_within.radius_m",
+            &limits::SIZE_M,
+            &[zone.radius_m],
+        )?;
     }
     // The start pose must be clear of every obstacle: the plant checks it on construction.
     let plant_config = super::plant_config(file);
@@ -280,15 +334,20 @@ fn validate(path: &Path, source: &str, file: &ScenarioFile) -> Result<(), Scenar
     Ok(())
 }
 
-fn validate_mission(
-    path: &Path,
-    source: &str,
-    mission: &[MissionStep],
-) -> Result<(), ScenarioError> {
+/// Height of the landing gear above the terrain at the start: resting (0) to 100 m.
+const START_HEIGHT_M: Range = Range::closed(0.0, 100.0, "m");
+
+/// A `takeoff` altitude above home.
+const TAKEOFF_ALTITUDE_M: Range = Range::above(0.0, 100.0, "m");
+
+fn validate_mission(f: &Fields<'_>, mission: &[MissionStep]) -> Result<(), ScenarioError> {
     let mut armed = false;
     for (i, step) in mission.iter().enumerate() {
         let field = |name: &str| format!("mission[{i}].{name}");
-        let bad = |name: &str, msg: &str| ScenarioError::invalid(path, source, &field(name), msg);
+        let check =
+            |name: &str, range: &Range, values: &[f64]| f.check(&field(name), range, values);
+        let bad =
+            |name: &str, msg: &str| ScenarioError::invalid(f.path, f.source, &field(name), msg);
         match step {
             MissionStep::Arm { .. } => armed = true,
             MissionStep::Takeoff {
@@ -298,49 +357,32 @@ fn validate_mission(
                 if !armed {
                     return Err(bad("step", "takeoff needs an earlier `arm` step"));
                 }
-                if !positive_finite(*altitude_m) || *altitude_m > 100.0 {
-                    return Err(bad("altitude_m", "expected an altitude in (0, 100] metres"));
-                }
-                if !positive_finite(*timeout_s) {
-                    return Err(bad("timeout_s", "expected a time > 0 seconds"));
-                }
+                check("altitude_m", &TAKEOFF_ALTITUDE_M, &[*altitude_m])?;
+                check("timeout_s", &limits::DURATION_S, &[*timeout_s])?;
             }
             MissionStep::Goto {
                 position_m,
                 tolerance_m,
                 timeout_s,
             } => {
-                if !position_m.iter().all(|x| x.is_finite()) || position_m[2] <= 0.0 {
-                    return Err(bad(
-                        "position_m",
-                        "expected finite [x, y, altitude] with altitude > 0",
-                    ));
-                }
-                if !positive_finite(*tolerance_m) {
-                    return Err(bad("tolerance_m", "expected a distance > 0 metres"));
-                }
-                if !positive_finite(*timeout_s) {
-                    return Err(bad("timeout_s", "expected a time > 0 seconds"));
-                }
+                let [x, y, altitude] = *position_m;
+                check("position_m", &limits::POSITION_M, &[x, y])?;
+                check("position_m", &limits::ALTITUDE_M, &[altitude])?;
+                check("tolerance_m", &limits::SIZE_M, &[*tolerance_m])?;
+                check("timeout_s", &limits::DURATION_S, &[*timeout_s])?;
             }
             MissionStep::Hover { duration_s, mode } => {
-                if !positive_finite(*duration_s) {
-                    return Err(bad("duration_s", "expected a time > 0 seconds"));
-                }
+                check("duration_s", &limits::DURATION_S, &[*duration_s])?;
                 use super::schema::FlightModeName as M;
                 if !matches!(mode, M::Loiter | M::Guided) {
                     return Err(bad("mode", "expected `loiter` or `guided`"));
                 }
             }
             MissionStep::Land { timeout_s } => {
-                if !positive_finite(*timeout_s) {
-                    return Err(bad("timeout_s", "expected a time > 0 seconds"));
-                }
+                check("timeout_s", &limits::DURATION_S, &[*timeout_s])?;
             }
             MissionStep::Wait { duration_s } => {
-                if !positive_finite(*duration_s) {
-                    return Err(bad("duration_s", "expected a time > 0 seconds"));
-                }
+                check("duration_s", &limits::DURATION_S, &[*duration_s])?;
             }
         }
     }

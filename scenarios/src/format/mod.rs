@@ -5,7 +5,7 @@ pub mod load;
 pub mod location;
 pub mod schema;
 
-pub use load::{load, parse, Scenario, ScenarioError};
+pub use load::{load, load_world, parse, parse_world, Scenario, ScenarioError};
 pub use schema::{Expect, FlightModeName, MissionStep, Outcome, ScenarioFile};
 
 /// The plant configuration a scenario describes.

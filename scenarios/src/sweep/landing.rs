@@ -330,8 +330,12 @@ pub fn landing_sweep(
     out: &Path,
     progress: &(dyn Fn() + Sync),
 ) -> Result<LandingSweep, LandingError> {
-    if options.seeds == 0 {
-        return Err(LandingError::Options("--seeds: expected at least 1".into()));
+    if !(1..=suite::MAX_SEEDS).contains(&options.seeds) {
+        return Err(LandingError::Options(format!(
+            "--seeds {}: expected 1..={}",
+            options.seeds,
+            suite::MAX_SEEDS
+        )));
     }
     if let Some(c) = options.clearance_m {
         if !(c.is_finite() && c >= 0.0) {
@@ -439,7 +443,7 @@ mod tests {
         assert_eq!(Param::ThresholdMm.apply(&mut s, 55.0), Ok(true));
         assert_eq!(s.file.companion.as_ref().unwrap().threshold_mm, Some(55.0));
         assert!(Param::ThresholdMm.apply(&mut s, -1.0).is_err());
-        let mut plain = scenario("");
+        let mut plain = scenario("[[mission]]\nstep = \"arm\"\n");
         assert_eq!(Param::ThresholdMm.apply(&mut plain, 55.0), Ok(false));
     }
 
