@@ -88,6 +88,13 @@ impl Attitude {
         }
     }
 
+    /// Whether roll and pitch are both finite numbers. The detector refuses to use an attitude
+    /// that is not (`lz-attitude` answers `unknown` with reason `invalid_attitude`) rather than
+    /// read NaN as level.
+    pub fn is_finite(&self) -> bool {
+        self.roll_rad.is_finite() && self.pitch_rad.is_finite()
+    }
+
     /// The world down direction in camera coordinates (x right, y down, z forward).
     pub fn down_in_camera(&self) -> [f64; 3] {
         let (sr, cr) = self.roll_rad.sin_cos();

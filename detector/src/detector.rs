@@ -12,7 +12,7 @@ use crate::result::DetectionResult;
 use crate::roll::RollScorer;
 use crate::rotate::RowMap;
 use crate::vdisparity::VDisparity;
-use crate::verdict::{judge, Components};
+use crate::verdict::{judge, Components, Reason, Verdict};
 use crate::{a3, lz};
 use thiserror::Error;
 
@@ -123,7 +123,8 @@ impl Detector {
     }
 
     /// Runs `lz-attitude` (whatever the configured method) with the vehicle's attitude at
-    /// capture time.
+    /// capture time. A roll or pitch that is not finite is refused: the verdict is
+    /// [`Verdict::Unknown`] with [`Reason::InvalidAttitude`] and every pixel unknown.
     pub fn detect_with_attitude(
         &mut self,
         frame: &DepthFrame<'_>,
@@ -185,6 +186,7 @@ impl Detector {
                 let map = RowMap::new(deg.to_radians(), false, w, h, k.cx, k.cy);
                 curve_model(&mut self.stage, frame, map, true, cfg, r)
             }
+            Method::LzAttitude if !self.attitude.is_finite() => Model::None,
             Method::LzAttitude => {
                 let map = lz::attitude_map(&self.attitude, frame.intrinsics(), w, h);
                 curve_model(&mut self.stage, frame, map, false, cfg, r)
@@ -240,7 +242,11 @@ impl Detector {
             let radius = 0.5 * (cfg.footprint_m + cfg.footprint_margin_m);
             r.landing_point = self.landing.finish(frame, radius);
         }
-        (r.verdict, r.reason) = judge(r, cfg, counts.valid, classified);
+        (r.verdict, r.reason) = if method == Method::LzAttitude && !self.attitude.is_finite() {
+            (Verdict::Unknown, Reason::InvalidAttitude)
+        } else {
+            judge(r, cfg, counts.valid, classified)
+        };
         &self.result
     }
 }

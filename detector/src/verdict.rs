@@ -60,6 +60,8 @@ pub enum Reason {
     FitFailed,
     /// The fit's RMS error is above the trusted limit.
     FitUntrusted,
+    /// `lz-attitude` was given a roll or pitch that is not a finite number: nothing is judged.
+    InvalidAttitude,
 }
 
 /// Index of the first OBSTACLE byte of `row` at or after `u` (row length when none),

@@ -99,3 +99,22 @@ proptest! {
         prop_assert!(r.is_err());
     }
 }
+
+#[test]
+fn a_non_finite_attitude_is_refused_not_read_as_level() {
+    // A level floor 2 m below: with a finite level attitude lz-attitude finds it safe.
+    let pose = detector::synth::CameraPose::down_facing(2.0, 0.0, 0.0);
+    let f = detector::synth::Scene::new(pose).render_exact(640, 480);
+    let frame = DepthFrame::new(&f.depth, f.width, f.height, f.intrinsics).unwrap();
+    let mut d = Detector::new(DetectorConfig::with_method(Method::LzAttitude)).unwrap();
+    let level = d
+        .detect_with_attitude(&frame, detector::Attitude::from_degrees(0.0, 0.0))
+        .verdict;
+    assert_eq!(level, Verdict::Safe);
+    for (roll, pitch) in [(f64::NAN, 0.0), (0.0, f64::NAN), (f64::INFINITY, 0.0)] {
+        let r = d.detect_with_attitude(&frame, detector::Attitude::from_degrees(roll, pitch));
+        assert_eq!(r.verdict, Verdict::Unknown, "roll {roll}, pitch {pitch}");
+        assert_eq!(r.reason, detector::Reason::InvalidAttitude);
+        assert!(r.landing_point.is_none());
+    }
+}
