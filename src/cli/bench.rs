@@ -21,7 +21,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub json: bool,
     /// Timed repetitions per figure (the median is reported).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = super::args::repeats())]
     pub repeats: usize,
     /// Scenario flown by the closed-loop figures.
     #[arg(long, default_value = "scenarios/scenes/land_10m.toml")]
@@ -177,7 +177,7 @@ fn library_wall_s(
     use rayon::prelude::*;
     let files = scenarios::suite::discover(dir)
         .map_err(|e| super::bad_input(format!("{}: cannot read the folder: {e}", dir.display())))?;
-    let jobs = scenarios::suite::jobs(&files, 1);
+    let jobs = scenarios::suite::jobs(&files, 1).map_err(|e| super::bad_input(e.to_string()))?;
     let out = std::env::temp_dir().join(format!("landsim-bench-library-{}", std::process::id()));
     let start = Instant::now();
     let entries: Vec<_> = jobs

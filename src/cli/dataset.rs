@@ -1,7 +1,7 @@
 //! `landsim dataset SCENARIO|DIR --frames N --out DIR`: export labelled depth frames (the
 //! `detector::dataset` format) from dataset scenes or flown landing scenarios.
 
-use super::{bad_input, Verdict};
+use super::{args, bad_input, Verdict};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use scenarios::dataset::{self, CaptureOptions, ExportError};
 use std::path::PathBuf;
@@ -12,8 +12,9 @@ pub struct DatasetArgs {
     /// A dataset scene (`scenarios/datasets/*.toml`), a scenario with a depth camera, or a
     /// folder of either (every `*.toml` in it, frames numbered on across files).
     pub input: PathBuf,
-    /// Frames per input file (default: a dataset scene's `frames`, 100 for a flight).
-    #[arg(long)]
+    /// Frames per input file, 1 to 100000 (default: a dataset scene's `frames`, 100 for a
+    /// flight).
+    #[arg(long, value_parser = args::frames())]
     pub frames: Option<usize>,
     /// Output folder: frame_0000/ … and frames.jsonl (replaced if it is a dataset).
     #[arg(long)]
@@ -21,8 +22,8 @@ pub struct DatasetArgs {
     /// Seed of the camera noise (default: each file's own).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Seconds of flight between two frames of a scenario.
-    #[arg(long, default_value_t = 0.5)]
+    /// Seconds of flight between two frames of a scenario, in (0, 86400].
+    #[arg(long, default_value_t = 0.5, value_parser = args::real(sim::limits::DURATION_S))]
     pub every: f64,
     /// Clean depth: no noise, quantisation, holes.
     #[arg(long)]
@@ -56,9 +57,6 @@ pub fn run(args: &DatasetArgs) -> anyhow::Result<Verdict> {
         .renderer
         .parse()
         .map_err(|e: sim::kinect::KinectError| bad_input(format!("--renderer: {e}")))?;
-    if args.frames == Some(0) {
-        return Err(bad_input("--frames: expected at least 1"));
-    }
     let (sources, skipped) = dataset::open(&args.input).map_err(classify)?;
     for s in &skipped {
         eprintln!("skipped {} (no [sensors.depth_camera])", s.display());

@@ -1,8 +1,9 @@
 //! `landsim detect FRAME.png`: run the ground-plane / landing-zone detector on one depth PNG.
 
-use super::{bad_input, Verdict};
+use super::{args, bad_input, Verdict};
 use detector::report::DetectReport;
 use detector::{io, Attitude, DepthFrame, Detector, DetectorConfig, Intrinsics, Method};
+use sim::limits;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `landsim detect`.
@@ -14,29 +15,30 @@ pub struct DetectArgs {
     /// --pitch-deg), vdisp or ransac.
     #[arg(long, default_value = "lz", value_parser = parse_method)]
     pub method: Method,
-    /// Base ground threshold T0, mm (T(z) = max(T0, 7 mm/m² · z²)).
-    #[arg(long, default_value_t = 30.0)]
+    /// Base ground threshold T0, mm (T(z) = max(T0, 7 mm/m² · z²)), in (0, 10000].
+    #[arg(long, default_value_t = 30.0, value_parser = args::real(limits::DEPTH_MM))]
     pub threshold: f64,
-    /// Depth units per metre in the PNG (1000 = mm; 5000 for TUM RGB-D).
-    #[arg(long, default_value_t = 1000.0)]
+    /// Depth units per metre in the PNG (1000 = mm; 5000 for TUM RGB-D), 1 to 100000.
+    #[arg(long, default_value_t = 1000.0, value_parser = args::real(args::DEPTH_SCALE))]
     pub depth_scale: f64,
     /// Focal length x, pixels (default 580 scaled to the image width).
-    #[arg(long)]
+    #[arg(long, value_parser = args::real(args::FOCAL_PX))]
     pub fx: Option<f64>,
     /// Focal length y, pixels (default: fx).
-    #[arg(long)]
+    #[arg(long, value_parser = args::real(args::FOCAL_PX))]
     pub fy: Option<f64>,
     /// Principal point x, pixels (default: image centre).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = args::real(args::PRINCIPAL_PX))]
     pub cx: Option<f64>,
     /// Principal point y, pixels (default: image centre).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = args::real(args::PRINCIPAL_PX))]
     pub cy: Option<f64>,
-    /// Vehicle roll at capture, degrees, right wing down positive (lz-attitude).
-    #[arg(long, allow_hyphen_values = true)]
+    /// Vehicle roll at capture, degrees in [-180, 180], right wing down positive
+    /// (lz-attitude).
+    #[arg(long, allow_hyphen_values = true, value_parser = args::real(args::ROLL_DEG))]
     pub roll_deg: Option<f64>,
-    /// Vehicle pitch at capture, degrees, nose up positive (lz-attitude).
-    #[arg(long, allow_hyphen_values = true)]
+    /// Vehicle pitch at capture, degrees in [-90, 90], nose up positive (lz-attitude).
+    #[arg(long, allow_hyphen_values = true, value_parser = args::real(args::PITCH_DEG))]
     pub pitch_deg: Option<f64>,
     /// Ground-only depth PNG to calibrate A1's reference curve.
     #[arg(long)]
@@ -71,12 +73,6 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<Verdict> {
     let frame = DepthFrame::new(&img.data, img.width, img.height, k)
         .map_err(|e| bad_input(e.to_string()))?;
     let mut config = DetectorConfig::with_method(args.method);
-    if !(args.threshold.is_finite() && args.threshold > 0.0) {
-        return Err(bad_input(format!(
-            "--threshold must be a positive number of mm, got {}",
-            args.threshold
-        )));
-    }
     config.threshold.base_mm = args.threshold;
     if let Some(cal) = &args.calibration {
         let g = load(cal, args.depth_scale)?;

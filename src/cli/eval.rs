@@ -16,8 +16,8 @@ pub struct EvalArgs {
     /// a3-thesis, vdisp, ransac, or all (the side-by-side table).
     #[arg(long, default_value = "a3")]
     pub method: String,
-    /// Base ground threshold T0, mm.
-    #[arg(long, default_value_t = 30.0)]
+    /// Base ground threshold T0, mm, in (0, 10000].
+    #[arg(long, default_value_t = 30.0, value_parser = super::args::real(sim::limits::DEPTH_MM))]
     pub threshold: f64,
     /// Where to write eval.json and the overlays (default: no files).
     #[arg(long)]
@@ -27,10 +27,10 @@ pub struct EvalArgs {
     #[arg(long)]
     pub check: bool,
     /// The mean floor IoU `--check` requires of A3 (the goal is 0.6).
-    #[arg(long, default_value_t = 0.6)]
+    #[arg(long, default_value_t = 0.6, value_parser = super::args::real(super::args::FRACTION))]
     pub min_mean_iou: f64,
     /// The per-frame floor IoU `--check` requires of A3 on every frame (the goal is 0.3).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, value_parser = super::args::real(super::args::FRACTION))]
     pub min_frame_iou: f64,
 }
 

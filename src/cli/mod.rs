@@ -1,6 +1,7 @@
 //! Subcommands of the `landsim` binary, one module each, and the exit-code convention they
 //! share: 0 all checks passed, 1 a check failed, 2 bad input or usage.
 
+pub mod args;
 pub mod bench;
 pub mod dataset;
 pub mod detect;

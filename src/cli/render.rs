@@ -1,11 +1,12 @@
 //! `landsim render SCENARIO --at SECONDS [--ideal] [--renderer R] --out DIR`: fly the scenario
 //! to a moment and write what the depth camera sees then.
 
-use super::{bad_input, Verdict};
+use super::{args, bad_input, Verdict};
 use anyhow::Context;
 use scenarios::format;
 use scenarios::runner::{RunOptions, Runner};
 use sim::kinect::{Kinect, RendererChoice};
+use sim::limits;
 use std::path::PathBuf;
 
 /// Arguments of `landsim render`.
@@ -13,8 +14,8 @@ use std::path::PathBuf;
 pub struct RenderArgs {
     /// The scenario file (TOML).
     pub scenario: PathBuf,
-    /// Simulated time at which to take the frame, seconds.
-    #[arg(long)]
+    /// Simulated time at which to take the frame, seconds (0 to 86400).
+    #[arg(long, value_parser = args::real(limits::TIME_S))]
     pub at: f64,
     /// Clean depth: no noise, quantisation, holes or faults.
     #[arg(long)]
@@ -32,12 +33,6 @@ pub struct RenderArgs {
 
 /// Runs `landsim render`.
 pub fn run(args: &RenderArgs) -> anyhow::Result<Verdict> {
-    if !(args.at.is_finite() && args.at >= 0.0) {
-        return Err(bad_input(format!(
-            "--at {}: expected a time >= 0 seconds",
-            args.at
-        )));
-    }
     let renderer: RendererChoice = args
         .renderer
         .parse()

@@ -1,12 +1,13 @@
 //! `landsim serve SCENARIO [--mavlink ADDR]... [--speedup X]`: fly the scenario's world
 //! from a ground station (pymavlink, MAVProxy, MAVSDK, QGroundControl) over real MAVLink.
 
-use super::{bad_input, Verdict};
+use super::{args, bad_input, Verdict};
 use anyhow::Context;
 use autopilot_shim::mavlink::streams::GeoOrigin;
 use autopilot_shim::transport::{signing::load_key, Address, Signing};
 use scenarios::format;
 use scenarios::serve::{self, ServeOptions};
+use sim::limits;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -14,17 +15,18 @@ use std::sync::Arc;
 /// Arguments of `landsim serve`.
 #[derive(clap::Args, Debug)]
 pub struct ServeArgs {
-    /// The scenario file (TOML); its world and vehicle are used, its mission is not.
+    /// The scenario file (TOML); its world and vehicle are used, its mission is not (so a
+    /// scenario with only a world is fine here: the ground station flies).
     pub scenario: PathBuf,
     /// A MAVLink link: udpout:HOST:PORT, udpin:HOST:PORT or tcpin:HOST:PORT (repeatable;
     /// default tcpin:127.0.0.1:5760, as ArduPilot SITL). Port 0 picks a free port.
     #[arg(long = "mavlink", value_name = "ADDR")]
     pub mavlink: Vec<String>,
-    /// Simulated seconds per wall-clock second.
-    #[arg(long, default_value_t = 1.0)]
+    /// Simulated seconds per wall-clock second, 0.01 to 1000.
+    #[arg(long, default_value_t = 1.0, value_parser = args::real(args::SPEEDUP))]
     pub speedup: f64,
-    /// Stop after this many simulated seconds (default: until Ctrl-C).
-    #[arg(long, value_name = "S")]
+    /// Stop after this many simulated seconds, at most 86400 (default: until Ctrl-C).
+    #[arg(long, value_name = "S", value_parser = args::real(limits::TIME_S))]
     pub duration: Option<f64>,
     /// Output folder for result.json, trajectory.csv, flight.png (default: out/NAME-serve).
     #[arg(long)]
@@ -37,8 +39,8 @@ pub struct ServeArgs {
     pub seed: Option<u64>,
     /// Geodetic position of the world origin: LAT,LON,ALT (degrees, degrees, m AMSL;
     /// default ArduPilot SITL's home, -35.363261,149.165230,584).
-    #[arg(long, value_name = "LAT,LON,ALT", allow_hyphen_values = true)]
-    pub home: Option<String>,
+    #[arg(long, value_name = "LAT,LON,ALT", allow_hyphen_values = true, value_parser = parse_home)]
+    pub home: Option<GeoOrigin>,
     /// Sign outgoing MAVLink 2 and require signed input, with the key in this file
     /// (32 raw bytes, 64 hex digits, or a passphrase hashed with SHA-256 as MAVProxy does).
     #[arg(long, value_name = "FILE")]
@@ -48,33 +50,25 @@ pub struct ServeArgs {
     pub allow_unsigned: bool,
 }
 
-fn parse_home(s: &str) -> anyhow::Result<GeoOrigin> {
-    let parts: Vec<f64> = s
-        .split(',')
-        .map(|p| p.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| bad_input(format!("--home {s:?}: expected LAT,LON,ALT numbers")))?;
-    match parts.as_slice() {
-        [lat, lon, alt]
-            if (-90.0..=90.0).contains(lat)
-                && (-180.0..=180.0).contains(lon)
-                && alt.is_finite() =>
-        {
-            Ok(GeoOrigin {
-                lat_deg: *lat,
-                lon_deg: *lon,
-                alt_m: *alt,
-            })
-        }
-        _ => Err(bad_input(format!(
-            "--home {s:?}: expected LAT (±90),LON (±180),ALT"
-        ))),
-    }
+/// `--home LAT,LON,ALT`, each number in its range (as `[home]` in a scenario).
+fn parse_home(s: &str) -> Result<GeoOrigin, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [lat, lon, alt] = parts.as_slice() else {
+        return Err("expected LAT,LON,ALT: three numbers separated by commas".to_string());
+    };
+    let number = |name: &str, text: &str, range| {
+        args::real(range)(text).map_err(|e| format!("{name} {}: {e}", text.trim()))
+    };
+    Ok(GeoOrigin {
+        lat_deg: number("LAT", lat, limits::LATITUDE_DEG)?,
+        lon_deg: number("LON", lon, limits::LONGITUDE_DEG)?,
+        alt_m: number("ALT", alt, limits::AMSL_M)?,
+    })
 }
 
 /// Runs `landsim serve`.
 pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
-    let scenario = format::load(&args.scenario).map_err(|e| bad_input(e.to_string()))?;
+    let scenario = format::load_world(&args.scenario).map_err(|e| bad_input(e.to_string()))?;
     let given = if args.mavlink.is_empty() {
         vec!["tcpin:127.0.0.1:5760".to_string()]
     } else {
@@ -84,21 +78,7 @@ pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
         .iter()
         .map(|a| a.parse::<Address>().map_err(|e| bad_input(e.to_string())))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    if !(args.speedup.is_finite() && args.speedup > 0.0) {
-        return Err(bad_input(format!(
-            "--speedup must be > 0, got {}",
-            args.speedup
-        )));
-    }
-    if args.duration.is_some_and(|d| !(d.is_finite() && d >= 0.0)) {
-        return Err(bad_input(
-            "--duration must be a non-negative number of seconds",
-        ));
-    }
-    let origin = match &args.home {
-        Some(h) => parse_home(h)?,
-        None => GeoOrigin::default(),
-    };
+    let origin = args.home.unwrap_or_default();
     let signing = match &args.signing_key {
         Some(path) => Some(Signing {
             key: load_key(path).map_err(|e| bad_input(e.to_string()))?,

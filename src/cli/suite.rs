@@ -1,7 +1,7 @@
 //! `landsim suite DIR [--out DIR] [--junit FILE] [--jobs N] [--seeds K] [--shard I/N]`:
 //! every scenario of a folder × K seeds, in parallel, with a summary a CI job can trust.
 
-use super::{bad_input, Verdict};
+use super::{args, bad_input, Verdict};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -21,11 +21,11 @@ pub struct SuiteArgs {
     /// Also write a JUnit XML report here.
     #[arg(long)]
     pub junit: Option<PathBuf>,
-    /// Parallel runs (default: one per core).
-    #[arg(long)]
+    /// Parallel runs, 1 to 1024 (default: one per core).
+    #[arg(long, value_parser = args::jobs())]
     pub jobs: Option<usize>,
-    /// Seeds per scenario: the scenario's seed, +1, … +K−1.
-    #[arg(long, default_value_t = 1)]
+    /// Seeds per scenario, 1 to 10000: the scenario's seed, +1, … +K−1.
+    #[arg(long, default_value_t = 1, value_parser = args::seeds())]
     pub seeds: u64,
     /// Run only share I of N (1-based), e.g. `--shard 2/4`, deterministically.
     #[arg(long)]
@@ -101,9 +101,6 @@ fn print_table(entries: &[Entry]) {
 
 /// Runs `landsim suite`.
 pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
-    if args.seeds == 0 {
-        return Err(bad_input("--seeds: expected at least 1"));
-    }
     let renderer: sim::kinect::RendererChoice = args
         .renderer
         .parse()
@@ -120,7 +117,7 @@ pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
             args.dir.display()
         )));
     }
-    let mut jobs = suite::jobs(&files, args.seeds);
+    let mut jobs = suite::jobs(&files, args.seeds).map_err(|e| bad_input(e.to_string()))?;
     if let Some(s) = &args.shard {
         let (i, n) = parse_shard(s)?;
         jobs = suite::shard(jobs, i, n);

@@ -4,7 +4,7 @@
 //! landing outcomes of whole flights against one parameter.
 
 use super::dataset::progress_bar;
-use super::{bad_input, Verdict};
+use super::{args, bad_input, Verdict};
 use anyhow::Context;
 use scenarios::sweep::landing::{self, LandingOptions};
 use scenarios::sweep::{self, SweepConfig};
@@ -25,13 +25,14 @@ pub struct SweepArgs {
     pub thresholds: String,
     /// Depth growth k of T(z) = max(T0, k z²), mm/m² (0 = a constant threshold, as in the
     /// thesis).
-    #[arg(long, default_value_t = 7.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 7.0, allow_hyphen_values = true,
+          value_parser = args::real(args::GROWTH_MM_PER_M2))]
     pub growth: f64,
     /// Output folder.
     #[arg(long, default_value = "out/sweep")]
     pub out: PathBuf,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 (default: one per core).
+    #[arg(long, value_parser = args::jobs())]
     pub jobs: Option<usize>,
     /// Sweep landing outcomes instead: a folder of scenarios (or one scenario file).
     #[arg(long, conflicts_with = "dataset")]
@@ -40,12 +41,12 @@ pub struct SweepArgs {
     /// companion.max_fit_rms_mm).
     #[arg(long, allow_hyphen_values = true)]
     pub param: Option<String>,
-    /// With --landing: seeds per scenario.
-    #[arg(long, default_value_t = 1)]
+    /// With --landing: seeds per scenario, 1 to 10000.
+    #[arg(long, default_value_t = 1, value_parser = args::seeds())]
     pub seeds: u64,
     /// With --landing: a touchdown closer than this to an obstacle is unsafe, m (default:
     /// each scenario's expect.min_obstacle_clearance_m, else 0.31).
-    #[arg(long)]
+    #[arg(long, value_parser = args::real(sim::limits::DISTANCE_M))]
     pub clearance: Option<f64>,
     /// With --landing: depth renderer gpu, cpu or auto.
     #[arg(long, default_value = "auto")]
@@ -89,12 +90,6 @@ fn roc(args: &SweepArgs, dir: &std::path::Path) -> anyhow::Result<Verdict> {
         return Err(bad_input(format!(
             "--thresholds {}: thresholds must be > 0 mm",
             args.thresholds
-        )));
-    }
-    if !(args.growth.is_finite() && args.growth >= 0.0) {
-        return Err(bad_input(format!(
-            "--growth {}: expected a value >= 0 mm/m²",
-            args.growth
         )));
     }
     let start = Instant::now();
@@ -154,9 +149,6 @@ fn landing(args: &SweepArgs, dir: &std::path::Path) -> anyhow::Result<Verdict> {
         ));
     };
     let (param, values) = landing::parse_param(text).map_err(|e| bad_input(e.to_string()))?;
-    if args.seeds == 0 {
-        return Err(bad_input("--seeds: expected at least 1"));
-    }
     let renderer: sim::kinect::RendererChoice = args
         .renderer
         .parse()
