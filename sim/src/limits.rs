@@ -146,6 +146,9 @@ pub const IRRADIANCE_W_M2: Range = Range::closed(0.0, 10_000.0, "W/m²");
 /// A depth threshold or depth error in millimetres: more than 0, at most 10 m.
 pub const DEPTH_MM: Range = Range::above(0.0, 10_000.0, "mm");
 
+/// A focal length in pixels (the Kinect's is 580 at 640×480).
+pub const FOCAL_PX: Range = Range::above(0.0, 100_000.0, "px");
+
 /// Latitude of the world origin.
 pub const LATITUDE_DEG: Range = Range::closed(-90.0, 90.0, "°");
 

@@ -72,7 +72,7 @@ fn validation_names_the_field() {
     };
     assert_eq!(
         c.validate().unwrap_err().to_string(),
-        "fx: expected a value > 0"
+        "fx: expected a value in (0, 100000] px, got 0"
     );
     let mut c = KinectConfig::default();
     c.mount.position_m = [0.0, 0.0, -0.8];

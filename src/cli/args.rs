@@ -28,9 +28,6 @@ pub const SPEEDUP: Range = Range::closed(0.01, 1_000.0, "");
 /// `detect --depth-scale`: depth units per metre in a PNG (1000 = mm, 5000 = TUM RGB-D).
 pub const DEPTH_SCALE: Range = Range::closed(1.0, 100_000.0, "units/m");
 
-/// `detect --fx/--fy`: a focal length in pixels.
-pub const FOCAL_PX: Range = Range::above(0.0, 100_000.0, "px");
-
 /// `detect --cx/--cy`: a principal point in pixels (the detector also wants it near the image).
 pub const PRINCIPAL_PX: Range = Range::closed(-100_000.0, 100_000.0, "px");
 

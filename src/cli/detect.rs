@@ -22,10 +22,10 @@ pub struct DetectArgs {
     #[arg(long, default_value_t = 1000.0, value_parser = args::real(args::DEPTH_SCALE))]
     pub depth_scale: f64,
     /// Focal length x, pixels (default 580 scaled to the image width).
-    #[arg(long, value_parser = args::real(args::FOCAL_PX))]
+    #[arg(long, value_parser = args::real(limits::FOCAL_PX))]
     pub fx: Option<f64>,
     /// Focal length y, pixels (default: fx).
-    #[arg(long, value_parser = args::real(args::FOCAL_PX))]
+    #[arg(long, value_parser = args::real(limits::FOCAL_PX))]
     pub fy: Option<f64>,
     /// Principal point x, pixels (default: image centre).
     #[arg(long, allow_hyphen_values = true, value_parser = args::real(args::PRINCIPAL_PX))]

@@ -109,8 +109,11 @@ impl KinectConfig {
         if self.height == 0 || self.height > 4096 {
             return Err(err("height", "expected 1..=4096 pixels"));
         }
-        positive("fx", self.fx)?;
-        positive("fy", self.fy)?;
+        for (field, v) in [("fx", self.fx), ("fy", self.fy)] {
+            crate::limits::FOCAL_PX
+                .check(v)
+                .map_err(|message| err(field, message))?;
+        }
         let k = self.intrinsics();
         if !k.cx.is_finite() || k.cx < 0.0 || k.cx > self.width as f64 - 1.0 {
             return Err(err(
