@@ -7,6 +7,7 @@
 
 #![warn(missing_docs)]
 
+pub mod bvh;
 pub mod kinect;
 pub mod plant;
 pub mod rng;

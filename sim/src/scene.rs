@@ -506,6 +506,83 @@ impl Scene {
     }
 }
 
+/// `count` small obstacles of every kind (boxes, cylinders, cones, ramps, tetrahedron meshes),
+/// seeded, standing on level ground at random positions in the square of half-width
+/// `half_width_m` about `center_m` but outside the disc of radius `clear_radius_m` about it,
+/// with random sizes (0.15–0.5 m across, at most 0.5 m tall) and yaws. A scene generator for
+/// benchmarks and load tests: the same `(count, seed)` always gives the same obstacles.
+pub fn scattered_obstacles(
+    count: usize,
+    seed: u64,
+    center_m: [f64; 2],
+    clear_radius_m: f64,
+    half_width_m: f64,
+) -> Vec<Obstacle> {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let half = half_width_m.max(clear_radius_m + 1.0);
+    (0..count)
+        .map(|i| {
+            let (x, y) = loop {
+                let x = rng.random_range(-half..half);
+                let y = rng.random_range(-half..half);
+                if x * x + y * y >= clear_radius_m * clear_radius_m {
+                    break (center_m[0] + x, center_m[1] + y);
+                }
+            };
+            let a = rng.random_range(0.15..0.5);
+            let b = rng.random_range(0.15..0.5);
+            let h = rng.random_range(0.1..0.5);
+            let yaw = rng.random_range(-180.0..180.0);
+            let rpy_deg = [0.0, 0.0, yaw];
+            let shape = match i % 5 {
+                0 => Shape::Box {
+                    center_m: [x, y, 0.5 * h],
+                    size_m: [a, b, h],
+                    rpy_deg,
+                },
+                1 => Shape::Cylinder {
+                    center_m: [x, y, 0.5 * h],
+                    radius_m: 0.5 * a,
+                    length_m: h,
+                    rpy_deg,
+                },
+                2 => Shape::Cone {
+                    center_m: [x, y, 0.5 * h],
+                    radius_m: 0.5 * a,
+                    height_m: h,
+                    rpy_deg,
+                },
+                3 => Shape::Ramp {
+                    center_m: [x, y, 0.5 * h],
+                    size_m: [a, b, h],
+                    rpy_deg,
+                },
+                _ => Shape::Mesh {
+                    center_m: [x, y, 0.0],
+                    vertices_m: vec![
+                        [0.5 * a, 0.0, 0.0],
+                        [-0.25 * a, 0.43 * a, 0.0],
+                        [-0.25 * a, -0.43 * a, 0.0],
+                        [0.0, 0.0, h],
+                    ],
+                    triangles: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]],
+                    rpy_deg,
+                },
+            };
+            Obstacle {
+                name: None,
+                material: if i % 7 == 3 {
+                    Material::Specular
+                } else {
+                    Material::Diffuse
+                },
+                shape,
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -196,11 +196,45 @@ fn library_wall_s(
     Ok((wall, entries.len()))
 }
 
+/// Obstacle counts the camera figures are also measured over (besides the scenario's own).
+const SCATTERED: [usize; 2] = [100, 1000];
+/// Half-width of the square the extra obstacles are scattered over, metres.
+const SCATTER_HALF_WIDTH_M: f64 = 20.0;
+/// Seed of the scatter (the same obstacles every run).
+const SCATTER_SEED: u64 = 17;
+
+/// `scenario` with `n` small obstacles of every kind added ([`sim::scene::scattered_obstacles`]),
+/// seeded, over a 40 m square about the search centre but outside a disc that holds the start
+/// position and the search area's 2.5 m about the centre, so that the flight stays the same.
+/// Returns the scenario and the clear radius.
+fn with_scattered(scenario: &Scenario, n: usize) -> (Scenario, f64) {
+    let mut s = scenario.clone();
+    let start = s.file.vehicle.start_position_m;
+    let center = s
+        .file
+        .companion
+        .as_ref()
+        .and_then(|c| c.search_center_m)
+        .unwrap_or([start[0], start[1]]);
+    let clear = 2.5 + (start[0] - center[0]).hypot(start[1] - center[1]);
+    s.file
+        .world
+        .obstacles
+        .extend(sim::scene::scattered_obstacles(
+            n,
+            SCATTER_SEED,
+            center,
+            clear,
+            SCATTER_HALF_WIDTH_M,
+        ));
+    (s, clear)
+}
+
 /// Milliseconds per depth frame (render + readback + error model) at 640×480, hovering 2 m
-/// over a cluttered floor: the median of 60 frames, each timed alone, after 5 untimed ones
-/// (the median, not the mean, so that a burst of load from elsewhere on a shared machine
-/// does not decide the figure).
-fn kinect_frame_ms(renderer: &str, ideal: bool) -> anyhow::Result<(f64, String)> {
+/// over a cluttered floor with `extra` more obstacles scattered around it (some in view): the
+/// median of 60 frames, each timed alone, after 5 untimed ones (the median, not the mean, so
+/// that a burst of load from elsewhere on a shared machine does not decide the figure).
+fn kinect_frame_ms(renderer: &str, ideal: bool, extra: usize) -> anyhow::Result<(f64, String)> {
     use sim::scene::{Material, Obstacle, Scene, Shape};
     let mut scene = Scene::default();
     for i in 0..6 {
@@ -219,6 +253,13 @@ fn kinect_frame_ms(renderer: &str, ideal: bool) -> anyhow::Result<(f64, String)>
             },
         });
     }
+    scene.obstacles.extend(sim::scene::scattered_obstacles(
+        extra,
+        SCATTER_SEED,
+        [0.0, 0.0],
+        0.0,
+        SCATTER_HALF_WIDTH_M,
+    ));
     let mut config = sim::kinect::KinectConfig::default();
     if ideal {
         config = config.into_ideal();
@@ -332,7 +373,7 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
     for (ideal, label, target) in [(false, "full error model", 8.0), (true, "ideal", 8.0)] {
         let mut name = String::new();
         let ms = measure(r, || {
-            let (ms, n) = kinect_frame_ms(&args.renderer, ideal)?;
+            let (ms, n) = kinect_frame_ms(&args.renderer, ideal, 0)?;
             name = n;
             Ok(ms)
         })?;
@@ -346,7 +387,7 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
         ));
     }
     if args.renderer != "cpu" {
-        let ms = measure(r, || Ok(kinect_frame_ms("cpu", false)?.0))?;
+        let ms = measure(r, || Ok(kinect_frame_ms("cpu", false, 0)?.0))?;
         figures.push(figure(
             "depth frame 640×480, CPU ray caster",
             ms,
@@ -396,6 +437,7 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
             camera_scenario.name
         ),
     ));
+    scattered_figures(&camera_scenario, r, &mut figures)?;
     figures.push(figure(
         "peak memory of the process",
         peak_memory_mb(),
@@ -437,6 +479,72 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
         repeats: r,
         figures,
     })
+}
+
+/// The camera flight and the depth frame over [`SCATTERED`] extra obstacles, on each renderer
+/// (a renderer this machine cannot start is reported on stderr and skipped), and the same
+/// flight without them on each renderer for comparison.
+fn scattered_figures(
+    camera_scenario: &Scenario,
+    r: usize,
+    figures: &mut Vec<Figure>,
+) -> anyhow::Result<()> {
+    for renderer in ["gpu", "cpu"] {
+        let choice: sim::kinect::RendererChoice = renderer
+            .parse()
+            .map_err(|e| super::bad_input(format!("--renderer: {e}")))?;
+        if let Err(e) = sim::kinect::Kinect::new(
+            &sim::scene::Scene::default(),
+            &sim::kinect::KinectConfig::default(),
+            choice,
+            1,
+        ) {
+            eprintln!("bench: the {renderer} renderer is not available here ({e}); its figures are skipped");
+            continue;
+        }
+        let options = RunOptions {
+            renderer: choice,
+            ..RunOptions::default()
+        };
+        for n in std::iter::once(0).chain(SCATTERED) {
+            let (scenario, clear) = with_scattered(camera_scenario, n);
+            let rtf = measure(r.min(2), || {
+                Ok(runner::run(&scenario, &options)?.result.real_time_factor)
+            })?;
+            let (name, target, note) = if n == 0 {
+                (
+                    format!("camera flight, {renderer} renderer"),
+                    None,
+                    format!("{}: as above, renderer {renderer}", camera_scenario.name),
+                )
+            } else {
+                (
+                    format!("camera flight over {n} obstacles, {renderer}"),
+                    (renderer == "cpu").then_some(if n <= 100 { 10.0 } else { 5.0 }),
+                    format!(
+                        "{} + {n} small obstacles scattered (seed {SCATTER_SEED}) {clear:.1}–{SCATTER_HALF_WIDTH_M} m from the search centre",
+                        camera_scenario.name
+                    ),
+                )
+            };
+            figures.push(figure(&name, rtf, "× real time", target, true, note));
+        }
+        for n in SCATTERED {
+            let ms = measure(r, || Ok(kinect_frame_ms(renderer, false, n)?.0))?;
+            figures.push(figure(
+                &format!("depth frame 640×480 + {n} obstacles, {renderer}"),
+                ms,
+                "ms/frame",
+                None,
+                false,
+                format!(
+                    "the full-model frame above with {n} more obstacles scattered over a {}-m square (a few in view)",
+                    2.0 * SCATTER_HALF_WIDTH_M
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Peak resident memory of this process so far, MB (Linux `VmHWM`; NaN elsewhere).

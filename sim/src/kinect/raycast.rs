@@ -7,10 +7,19 @@
 //!
 //! The ground and pits are cast by [`GroundCaster`]; obstacles are solid and seen from outside
 //! (a camera inside an obstacle sees its far wall).
+//!
+//! Obstacles are found through a bounding-volume hierarchy ([`crate::bvh`]) over their world
+//! boxes, so a ray costs about log(obstacles) box tests, and the CPU renderer culls them once
+//! per image row and per short run of pixels with the run's [`Frustum`]. Both only skip
+//! obstacles a ray cannot hit: every cast gives the same hit, bit for bit, as testing every
+//! obstacle in file order ([`RayScene::cast_obstacles_linear`], the reference): the nearest
+//! `t`, and of equally near hits the one of the obstacle listed last.
 
 use glam::{DMat3, DVec3};
 
+use super::camera::Intrinsics;
 use super::ground::GroundCaster;
+use crate::bvh::{Aabb, Bvh};
 use crate::scene::{object_id, Material, Scene, Shape};
 
 /// Nearest depth any renderer reports; closer surfaces are clipped (matches the GPU near plane).
@@ -62,6 +71,25 @@ struct Prim {
 pub struct RayScene {
     ground: GroundCaster,
     prims: Vec<Prim>,
+    /// Over the primitives' world boxes, grown by [`box_pad`]; item `i` is `prims[i]`.
+    bvh: Bvh,
+}
+
+/// How much a primitive's world box is grown so that a hit computed in floating point (a few
+/// ulps off the exact surface) always lies inside it: a billionth of the box's scale.
+fn box_pad(center: DVec3, half: DVec3) -> f64 {
+    1e-9 * (1.0 + center.abs().max_element() + half.max_element())
+}
+
+/// The world box of a primitive whose local-frame box is `[-half, half]` about `center`.
+fn rotated_box(center: DVec3, rot: DMat3, half: DVec3) -> Aabb {
+    let abs = DMat3::from_cols(rot.x_axis.abs(), rot.y_axis.abs(), rot.z_axis.abs());
+    let h = abs * half;
+    let b = Aabb {
+        lo: center - h,
+        hi: center + h,
+    };
+    b.padded(box_pad(center, h))
 }
 
 fn mat_from_rows(r: [[f64; 3]; 3]) -> DMat3 {
@@ -75,13 +103,25 @@ fn mat_from_rows(r: [[f64; 3]; 3]) -> DMat3 {
 impl RayScene {
     /// Prepares `scene` (assumed valid, see [`Scene::validate`]).
     pub fn new(scene: &Scene) -> Self {
-        let prims = scene
+        let (prims, boxes): (Vec<Prim>, Vec<Aabb>) = scene
             .obstacles
             .iter()
             .enumerate()
             .map(|(i, o)| {
                 let rot = mat_from_rows(o.shape.rotation());
                 let center = DVec3::from_array(o.shape.center());
+                let local_half = match &o.shape {
+                    Shape::Box { size_m, .. } | Shape::Ramp { size_m, .. } => {
+                        Some(DVec3::from_array(*size_m) * 0.5)
+                    }
+                    Shape::Cylinder {
+                        radius_m, length_m, ..
+                    } => Some(DVec3::new(*radius_m, *radius_m, 0.5 * length_m)),
+                    Shape::Cone {
+                        radius_m, height_m, ..
+                    } => Some(DVec3::new(*radius_m, *radius_m, 0.5 * height_m)),
+                    Shape::Mesh { .. } => None,
+                };
                 let kind = match &o.shape {
                     Shape::Box { size_m, .. } => {
                         let h = DVec3::from_array(*size_m) * 0.5;
@@ -141,18 +181,21 @@ impl RayScene {
                         )
                     }
                 };
-                Prim {
+                let prim = Prim {
                     center,
                     rot,
                     inv: rot.transpose(),
                     bound: o.shape.bounding_radius() * (1.0 + 1e-9) + 1e-9,
                     id: object_id::obstacle(i),
                     kind,
-                }
+                };
+                let world_box = prim.world_box(local_half);
+                (prim, world_box)
             })
-            .collect();
+            .unzip();
         RayScene {
             ground: GroundCaster::new(scene),
+            bvh: Bvh::new(&boxes),
             prims,
         }
     }
@@ -169,8 +212,61 @@ impl RayScene {
             .or(ground)
     }
 
-    /// The nearest obstacle along `o + t·d` with `NEAR_M ≤ t ≤ t_max`, if any.
-    pub fn cast_obstacles(&self, o: DVec3, d: DVec3, mut t_max: f64) -> Option<Hit> {
+    /// Whether the scene has any obstacle.
+    pub fn has_obstacles(&self) -> bool {
+        !self.prims.is_empty()
+    }
+
+    /// The nearest obstacle along `o + t·d` with `NEAR_M ≤ t ≤ t_max`, if any (through the
+    /// hierarchy; the same answer as [`RayScene::cast_obstacles_linear`]).
+    pub fn cast_obstacles(&self, o: DVec3, d: DVec3, t_max: f64) -> Option<Hit> {
+        let mut best = Nearest::new(t_max);
+        self.bvh.cast(o, d, NEAR_M, t_max, |i, _| {
+            best.offer(&self.prims[i as usize], i, o, d);
+            best.t
+        });
+        best.hit(&self.prims)
+    }
+
+    /// Appends to `out` the obstacles (indices) whose world boxes meet `frustum`: every
+    /// obstacle a ray of the frustum can hit within its depth.
+    pub fn obstacles_in(&self, frustum: &Frustum, out: &mut Vec<u32>) {
+        self.bvh.for_each(|b| frustum.meets(b), |i| out.push(i));
+    }
+
+    /// Keeps in `out` those of `from` whose world boxes meet `frustum`.
+    pub fn obstacles_among(&self, from: &[u32], frustum: &Frustum, out: &mut Vec<u32>) {
+        out.clear();
+        out.extend(
+            from.iter()
+                .copied()
+                .filter(|&i| frustum.meets(self.bvh.item_box(i))),
+        );
+    }
+
+    /// [`RayScene::cast_obstacles`] among the obstacles `candidates` only (from
+    /// [`RayScene::obstacles_in`] for a frustum holding the ray): the same answer when every
+    /// obstacle the ray can hit is among them.
+    pub fn cast_obstacles_among(
+        &self,
+        candidates: &[u32],
+        o: DVec3,
+        d: DVec3,
+        t_max: f64,
+    ) -> Option<Hit> {
+        let mut best = Nearest::new(t_max);
+        for &i in candidates {
+            let p = &self.prims[i as usize];
+            if sphere_may_hit(p.center, p.bound, o, d, best.t) {
+                best.offer(p, i, o, d);
+            }
+        }
+        best.hit(&self.prims)
+    }
+
+    /// The reference for [`RayScene::cast_obstacles`]: every obstacle tested in file order
+    /// (a bounding-sphere reject, then the exact intersection). Cost linear in the obstacles.
+    pub fn cast_obstacles_linear(&self, o: DVec3, d: DVec3, mut t_max: f64) -> Option<Hit> {
         let mut best = None;
         for p in &self.prims {
             if !sphere_may_hit(p.center, p.bound, o, d, t_max) {
@@ -189,6 +285,99 @@ impl RayScene {
     }
 }
 
+/// The nearest hit so far: the smallest `t`, ties to the obstacle listed last (what the
+/// file-order scan keeps, as it takes a hit at `t ≤` the nearest so far).
+struct Nearest {
+    /// The nearest `t` so far (the caller's `t_max` until a hit).
+    t: f64,
+    /// Obstacle index and world normal of that hit.
+    hit: Option<(u32, DVec3)>,
+}
+
+impl Nearest {
+    fn new(t_max: f64) -> Self {
+        Nearest {
+            t: t_max,
+            hit: None,
+        }
+    }
+
+    /// Tests obstacle `i` (`p`) and keeps its hit if it is nearer, or as near and later.
+    #[inline]
+    fn offer(&mut self, p: &Prim, i: u32, o: DVec3, d: DVec3) {
+        if let Some((t, n)) = p.intersect(o, d, NEAR_M, self.t) {
+            let better = match self.hit {
+                None => true,
+                Some((j, _)) => t < self.t || i > j,
+            };
+            if better {
+                self.t = t;
+                self.hit = Some((i, n));
+            }
+        }
+    }
+
+    fn hit(&self, prims: &[Prim]) -> Option<Hit> {
+        self.hit.map(|(i, normal)| Hit {
+            t: self.t,
+            normal,
+            id: prims[i as usize].id,
+        })
+    }
+}
+
+/// The rays through a rectangle of pixels, from `NEAR` to a depth, as a convex region of
+/// world space: four planes through the optical centre, and the far plane. A box is tested
+/// against each plane with a slack of a billionth of its scale, so rounding in the pixel rays
+/// never drops an obstacle a ray can hit.
+#[derive(Debug, Clone, Copy)]
+pub struct Frustum {
+    origin: DVec3,
+    /// Unit normals `n` and offsets: inside is `n·(p − origin) ≤ offset`.
+    planes: [(DVec3, f64); 5],
+}
+
+impl Frustum {
+    /// The frustum of pixels `u0..=u1` × `v0..=v1` (pixel centres) of the camera at `origin`
+    /// with rotation `rot` (optical → world) and intrinsics `k`, up to optical depth
+    /// `depth_max`.
+    pub fn of_pixels(
+        origin: DVec3,
+        rot: DMat3,
+        k: &Intrinsics,
+        (u0, u1): (f64, f64),
+        (v0, v1): (f64, f64),
+        depth_max: f64,
+    ) -> Frustum {
+        // The same expressions as `Intrinsics::ray`: rounding is monotone in u and v, so the
+        // rays of the pixels inside lie between these.
+        let a = k.ray(u0, v0);
+        let b = k.ray(u1, v1);
+        let world = |n: DVec3| (rot * n.normalize()).normalize();
+        Frustum {
+            origin,
+            planes: [
+                (world(DVec3::new(1.0, 0.0, -b.x)), 0.0),
+                (world(DVec3::new(-1.0, 0.0, a.x)), 0.0),
+                (world(DVec3::new(0.0, 1.0, -b.y)), 0.0),
+                (world(DVec3::new(0.0, -1.0, a.y)), 0.0),
+                (world(DVec3::Z), depth_max * (1.0 + 1e-9)),
+            ],
+        }
+    }
+
+    /// Whether box `b` may meet the frustum (false only when it lies wholly outside a plane).
+    #[inline]
+    pub fn meets(&self, b: &Aabb) -> bool {
+        let c = b.center() - self.origin;
+        let h = 0.5 * (b.hi - b.lo);
+        let slack = 1e-9 * (1.0 + c.abs().max_element() + h.max_element());
+        self.planes
+            .iter()
+            .all(|&(n, off)| n.dot(c) - n.abs().dot(h) <= off + slack)
+    }
+}
+
 /// Quick reject: can the ray segment `[0, t_max]` pass within `r` of `c`?
 #[inline]
 fn sphere_may_hit(c: DVec3, r: f64, o: DVec3, d: DVec3, t_max: f64) -> bool {
@@ -199,6 +388,31 @@ fn sphere_may_hit(c: DVec3, r: f64, o: DVec3, d: DVec3, t_max: f64) -> bool {
 }
 
 impl Prim {
+    /// The primitive's world box, grown by [`box_pad`]; `local_half` is its box in its own
+    /// frame (none for a mesh, whose triangles are already in the world frame).
+    fn world_box(&self, local_half: Option<DVec3>) -> Aabb {
+        if let Some(half) = local_half {
+            return rotated_box(self.center, self.rot, half);
+        }
+        let Kind::Mesh(tris) = &self.kind else {
+            return Aabb {
+                lo: self.center,
+                hi: self.center,
+            };
+        };
+        let b = tris
+            .iter()
+            .flatten()
+            .map(|&v| Aabb { lo: v, hi: v })
+            .reduce(|a, b| a.union(&b))
+            // No triangles: never hit; any box will do.
+            .unwrap_or(Aabb {
+                lo: self.center,
+                hi: self.center,
+            });
+        b.padded(box_pad(b.center(), 0.5 * (b.hi - b.lo)))
+    }
+
     fn intersect(&self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<(f64, DVec3)> {
         if let Kind::Mesh(tris) = &self.kind {
             return mesh_hit(tris, o, d, t_min, t_max);

@@ -4,6 +4,7 @@ use glam::{DQuat, DVec3};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::bvh::{self, Bvh};
 use crate::rng::{self, stream};
 use crate::scene::{object_id, Scene};
 
@@ -103,7 +104,8 @@ pub struct Plant {
     body: RigidBodyHandle,
     vehicle: Vec<(ColliderHandle, VehiclePart)>,
     ground: ColliderHandle,
-    static_aabbs: Vec<(DVec3, DVec3)>,
+    /// World boxes of the static colliders other than the ground.
+    static_aabbs: Bvh,
     ground_normal: DVec3,
     vehicle_radius: f64,
     supports: [Support; 9],
@@ -166,7 +168,10 @@ impl Plant {
             if is_ground {
                 ground = Some(h);
             } else {
-                static_aabbs.push((aabb.mins.as_dvec3(), aabb.maxs.as_dvec3()));
+                static_aabbs.push(bvh::Aabb {
+                    lo: aabb.mins.as_dvec3(),
+                    hi: aabb.maxs.as_dvec3(),
+                });
             }
         }
         let ground = ground.ok_or_else(|| {
@@ -226,7 +231,7 @@ impl Plant {
             body,
             vehicle,
             ground,
-            static_aabbs,
+            static_aabbs: Bvh::new(&static_aabbs),
             ground_normal: DVec3::from(scene.ground.normal()),
             motors: Motors::new(&config.airframe, dt),
             battery: Battery::new(&config.battery),
@@ -381,12 +386,10 @@ impl Plant {
         if self.ground_normal.dot(p) - reach < travel {
             return true;
         }
-        // Everything else: bounding sphere against the collider's AABB.
+        // Everything else: bounding sphere against the collider's AABB (through the
+        // hierarchy: the same answer as testing every box, in log(colliders)).
         let r = self.vehicle_radius + travel;
-        self.static_aabbs.iter().any(|(lo, hi)| {
-            let d = (*lo - p).max(p - *hi).max(DVec3::ZERO);
-            d.length_squared() < r * r
-        })
+        self.static_aabbs.any(|b| b.distance_squared(p) < r * r)
     }
 
     fn rapier_step(&mut self, f_world: DVec3, tau_world: DVec3) {
