@@ -1,20 +1,27 @@
 //! 16-bit depth PNG input (with a depth scale) and 8-bit mask / 16-bit depth PNG output.
 
-use std::fs;
-use std::io::{BufReader, BufWriter, Cursor};
+use landsim_files::{AtomicFile, Limit};
+use std::io::{BufReader, Cursor};
 use std::path::Path;
 use thiserror::Error;
 
-/// Why a PNG could not be read or written.
+/// Why a PNG could not be read or written. Read errors do not repeat the path (the caller
+/// names the file); write errors name it.
 #[derive(Debug, Error)]
 pub enum IoError {
-    /// The file could not be opened, read or written.
-    #[error("{path}: {source}")]
-    File {
-        /// The path.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
+    /// The file could not be read: missing, not a regular file, or over its size limit.
+    #[error("{}", .0.reason())]
+    Input(#[from] landsim_files::ReadError),
+    /// The output could not be written (names the path and the reason).
+    #[error(transparent)]
+    Output(#[from] landsim_files::WriteError),
+    /// The image is larger than [`MAX_IMAGE_SIDE`] a side.
+    #[error("the image is {width}x{height} pixels, more than the {MAX_IMAGE_SIDE}x{MAX_IMAGE_SIDE} limit for a depth frame or mask")]
+    TooLarge {
+        /// Width declared in the header.
+        width: u32,
+        /// Height declared in the header.
+        height: u32,
     },
     /// Not a decodable PNG.
     #[error("not a PNG image: {0}")]
@@ -54,14 +61,82 @@ pub struct DepthImage {
     pub data: Vec<u16>,
 }
 
+/// The widest and tallest depth or mask image read: 4096 pixels a side. A Kinect frame is
+/// 640 × 480 and the largest common depth sensors stay under 2048 a side; 4096 × 4096 at 16
+/// bits decodes into 32 MiB. The limit is checked from the PNG header, before decoding.
+pub const MAX_IMAGE_SIDE: u32 = 4096;
+
+/// The largest depth PNG file read: 64 MiB (an uncompressed 4096 × 4096 16-bit PNG is
+/// 32 MiB; a real depth frame compresses to a few hundred KiB).
+pub const DEPTH_PNG_LIMIT: Limit = Limit::new(64 * landsim_files::MIB, "a 16-bit depth PNG");
+
+/// The largest mask or label PNG file read: 64 MiB, as [`DEPTH_PNG_LIMIT`].
+pub const MASK_PNG_LIMIT: Limit = Limit::new(64 * landsim_files::MIB, "an 8-bit mask PNG");
+
+/// What the PNG decoder may allocate beyond the image: the largest image allowed (16 bits
+/// at [`MAX_IMAGE_SIDE`] a side) and 1 MiB for rows and ancillary chunks.
+const DECODER_BYTES: usize = (MAX_IMAGE_SIDE as usize) * (MAX_IMAGE_SIDE as usize) * 2 + (1 << 20);
+
 /// Reads a 16-bit grayscale PNG file whose values are `units_per_m` per metre (1000 for
 /// millimetres, 5000 for TUM RGB-D) and converts it to millimetres (rounded, saturating).
+///
+/// The file must be a regular file of at most [`DEPTH_PNG_LIMIT`], its image at most
+/// [`MAX_IMAGE_SIDE`] pixels a side.
 pub fn read_depth_png(path: &Path, units_per_m: f64) -> Result<DepthImage, IoError> {
-    let bytes = fs::read(path).map_err(|source| IoError::File {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let bytes = landsim_files::read_limited(path, DEPTH_PNG_LIMIT)?;
     decode_depth_png(&bytes, units_per_m)
+}
+
+/// Decodes a grayscale PNG of bit depth `bits` after checking its header: the colour type,
+/// the bit depth and the size (at most [`MAX_IMAGE_SIDE`] a side) are known before any pixel
+/// is decoded. Returns the width, the height, the row stride in bytes and the raw rows.
+fn decode_gray(
+    bytes: &[u8],
+    bits: png::BitDepth,
+) -> Result<(usize, usize, usize, Vec<u8>), IoError> {
+    let limits = png::Limits {
+        bytes: DECODER_BYTES,
+    };
+    let mut decoder = png::Decoder::new_with_limits(BufReader::new(Cursor::new(bytes)), limits);
+    decoder.set_transformations(png::Transformations::IDENTITY);
+    let mut reader = decoder.read_info().map_err(not_png)?;
+    let info = reader.info();
+    let (w, h) = (info.width, info.height);
+    let (color, found_bits) = (info.color_type, info.bit_depth);
+    if w == 0 || h == 0 {
+        return Err(IoError::Empty {
+            width: w,
+            height: h,
+        });
+    }
+    if color != png::ColorType::Grayscale || found_bits != bits {
+        return Err(IoError::Format {
+            bits: found_bits as u8,
+            color: format!("{color:?}").to_lowercase(),
+        });
+    }
+    if w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
+        return Err(IoError::TooLarge {
+            width: w,
+            height: h,
+        });
+    }
+    let size = reader.output_buffer_size().ok_or(IoError::TooLarge {
+        width: w,
+        height: h,
+    })?;
+    let mut buf = vec![0u8; size];
+    let out = reader.next_frame(&mut buf).map_err(not_png)?;
+    Ok((out.width as usize, out.height as usize, out.line_size, buf))
+}
+
+fn not_png(e: png::DecodingError) -> IoError {
+    match e {
+        png::DecodingError::LimitsExceeded => {
+            IoError::NotPng("it needs more memory than a depth frame may".into())
+        }
+        e => IoError::NotPng(e.to_string()),
+    }
 }
 
 /// [`read_depth_png`] on bytes in memory.
@@ -69,38 +144,11 @@ pub fn decode_depth_png(bytes: &[u8], units_per_m: f64) -> Result<DepthImage, Io
     if !(units_per_m.is_finite() && units_per_m > 0.0) {
         return Err(IoError::BadScale(units_per_m));
     }
-    let mut decoder = png::Decoder::new(BufReader::new(Cursor::new(bytes)));
-    decoder.set_transformations(png::Transformations::IDENTITY);
-    let mut reader = decoder
-        .read_info()
-        .map_err(|e| IoError::NotPng(e.to_string()))?;
-    let info = reader.info();
-    let (w, h) = (info.width, info.height);
-    let (color, bits) = (info.color_type, info.bit_depth);
-    if w == 0 || h == 0 {
-        return Err(IoError::Empty {
-            width: w,
-            height: h,
-        });
-    }
-    if color != png::ColorType::Grayscale || bits != png::BitDepth::Sixteen {
-        return Err(IoError::Format {
-            bits: bits as u8,
-            color: format!("{color:?}").to_lowercase(),
-        });
-    }
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| IoError::NotPng("image too large".into()))?;
-    let mut buf = vec![0u8; size];
-    let out = reader
-        .next_frame(&mut buf)
-        .map_err(|e| IoError::NotPng(e.to_string()))?;
-    let (width, height) = (out.width as usize, out.height as usize);
+    let (width, height, line_size, buf) = decode_gray(bytes, png::BitDepth::Sixteen)?;
     let k = 1000.0 / units_per_m;
     let identity = (k - 1.0).abs() < 1e-12;
     let mut data = Vec::with_capacity(width * height);
-    for row in buf.chunks(out.line_size).take(height) {
+    for row in buf.chunks(line_size).take(height) {
         for px in row.chunks_exact(2).take(width) {
             let raw = u16::from_be_bytes([px[0], px[1]]);
             data.push(if identity {
@@ -125,14 +173,9 @@ fn write_png(
     depth: png::BitDepth,
     bytes: &[u8],
 ) -> Result<(), IoError> {
-    let file_err = |source| IoError::File {
-        path: path.display().to_string(),
-        source,
-    };
-    let tmp = path.with_extension("png.tmp");
+    let mut file = AtomicFile::create(path)?;
     {
-        let f = fs::File::create(&tmp).map_err(file_err)?;
-        let mut enc = png::Encoder::new(BufWriter::new(f), w as u32, h as u32);
+        let mut enc = png::Encoder::new(&mut file, w as u32, h as u32);
         enc.set_color(color);
         enc.set_depth(depth);
         let mut wr = enc
@@ -142,7 +185,8 @@ fn write_png(
             .map_err(|e| IoError::Encode(e.to_string()))?;
         wr.finish().map_err(|e| IoError::Encode(e.to_string()))?;
     }
-    fs::rename(&tmp, path).map_err(file_err)
+    file.commit()?;
+    Ok(())
 }
 
 /// Writes an 8-bit grayscale mask PNG (written to a temporary name, then renamed).
@@ -183,35 +227,13 @@ pub fn write_depth_png(
     )
 }
 
-/// Reads an 8-bit grayscale PNG (labels, masks).
+/// Reads an 8-bit grayscale PNG (labels, masks): a regular file of at most
+/// [`MASK_PNG_LIMIT`], at most [`MAX_IMAGE_SIDE`] pixels a side.
 pub fn read_mask_png(path: &Path) -> Result<(usize, usize, Vec<u8>), IoError> {
-    let bytes = fs::read(path).map_err(|source| IoError::File {
-        path: path.display().to_string(),
-        source,
-    })?;
-    let mut decoder = png::Decoder::new(BufReader::new(Cursor::new(&bytes[..])));
-    decoder.set_transformations(png::Transformations::IDENTITY);
-    let mut reader = decoder
-        .read_info()
-        .map_err(|e| IoError::NotPng(e.to_string()))?;
-    let info = reader.info();
-    let (color, bits) = (info.color_type, info.bit_depth);
-    if color != png::ColorType::Grayscale || bits != png::BitDepth::Eight {
-        return Err(IoError::Format {
-            bits: bits as u8,
-            color: format!("{color:?}").to_lowercase(),
-        });
-    }
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| IoError::NotPng("image too large".into()))?;
-    let mut buf = vec![0u8; size];
-    let out = reader
-        .next_frame(&mut buf)
-        .map_err(|e| IoError::NotPng(e.to_string()))?;
-    let (w, h) = (out.width as usize, out.height as usize);
+    let bytes = landsim_files::read_limited(path, MASK_PNG_LIMIT)?;
+    let (w, h, line_size, buf) = decode_gray(&bytes, png::BitDepth::Eight)?;
     let mut data = Vec::with_capacity(w * h);
-    for row in buf.chunks(out.line_size).take(h) {
+    for row in buf.chunks(line_size).take(h) {
         data.extend_from_slice(&row[..w]);
     }
     Ok((w, h, data))
@@ -252,5 +274,74 @@ mod tests {
             decode_depth_png(b"not a png", 1000.0),
             Err(IoError::NotPng(_))
         ));
+    }
+
+    /// A PNG whose header declares `w`×`h` 16-bit grey pixels, followed by a short IDAT.
+    fn declared(w: u32, h: u32) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut bytes, w, h);
+            enc.set_color(png::ColorType::Grayscale);
+            enc.set_depth(png::BitDepth::Sixteen);
+            let mut wr = enc.write_header().unwrap();
+            wr.write_chunk(png::chunk::IDAT, &[0x78, 0x9c, 0, 0, 0])
+                .unwrap();
+        }
+        bytes
+    }
+
+    #[test]
+    fn a_huge_declared_image_is_refused_from_its_header() {
+        let e = decode_depth_png(&declared(20_000, 20_000), 1000.0).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                IoError::TooLarge {
+                    width: 20_000,
+                    height: 20_000
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("4096x4096 limit"), "{e}");
+        // One pixel over on either side is refused too; the limit itself is not.
+        assert!(matches!(
+            decode_depth_png(&declared(MAX_IMAGE_SIDE + 1, 1), 1000.0),
+            Err(IoError::TooLarge { .. })
+        ));
+        assert!(matches!(
+            decode_depth_png(&declared(1, MAX_IMAGE_SIDE + 1), 1000.0),
+            Err(IoError::TooLarge { .. })
+        ));
+        assert!(matches!(
+            decode_depth_png(&declared(MAX_IMAGE_SIDE, 1), 1000.0),
+            Err(IoError::NotPng(_))
+        ));
+    }
+
+    #[test]
+    fn a_failed_write_leaves_no_temporary_file() {
+        let dir = tempfile::tempdir().unwrap();
+        // The target is a folder with something in it: the final rename fails.
+        let p = dir.path().join("mask.png");
+        std::fs::create_dir(&p).unwrap();
+        std::fs::write(p.join("x"), b"").unwrap();
+        assert!(matches!(
+            write_mask_png(&p, 2, 2, &[0, 1, 2, 3]),
+            Err(IoError::Output(_))
+        ));
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("mask.png")]);
+    }
+
+    #[test]
+    fn a_folder_is_not_a_depth_png() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = read_depth_png(dir.path(), 1000.0).unwrap_err();
+        assert!(matches!(e, IoError::Input(_)), "{e}");
+        assert!(e.to_string().contains("not a regular file"), "{e}");
     }
 }

@@ -72,6 +72,11 @@ pub enum ParamError {
     },
 }
 
+/// The largest `.parm` file read: 1 MiB. A full ArduCopter parameter dump is about 40 KiB
+/// (some 1 300 lines); anything near a mebibyte is not a parameter file.
+pub const PARM_FILE_LIMIT: landsim_files::Limit =
+    landsim_files::Limit::new(landsim_files::MIB, "a parm file");
+
 /// The current value of every parameter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
@@ -159,13 +164,18 @@ impl Params {
 
     /// Load an ArduPilot `.parm` file (`NAME VALUE` or `NAME,VALUE` per line, `#` comments).
     ///
+    /// The file must be a regular file of at most [`PARM_FILE_LIMIT`] (a FIFO or a device
+    /// is refused without reading it).
+    ///
     /// Returns how many parameters were set. The whole file is checked first: on any error
     /// nothing is applied, and the error names the file and line
     /// (`x.parm:12: unknown parameter ATC_FOO`).
     pub fn load_parm_file(&mut self, path: &std::path::Path) -> Result<usize, ParamError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ParamError::Io {
-            file: path.to_path_buf(),
-            message: e.to_string(),
+        let text = landsim_files::read_text_limited(path, PARM_FILE_LIMIT).map_err(|e| {
+            ParamError::Io {
+                file: path.to_path_buf(),
+                message: e.reason(),
+            }
         })?;
         self.load_parm_str(&text, path)
     }

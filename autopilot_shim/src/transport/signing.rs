@@ -29,13 +29,18 @@ pub fn key_from_bytes(content: &[u8]) -> Option<[u8; 32]> {
     Some(Sha256::digest(text.as_bytes()).into())
 }
 
-/// Reads the key file at `path`.
+/// The largest signing key file read: 4 KiB (the key is 32 bytes, 64 hex digits or a
+/// passphrase; a longer file is a mistake, and a FIFO or a device is refused unread).
+pub const KEY_FILE_LIMIT: landsim_files::Limit =
+    landsim_files::Limit::new(4 * landsim_files::KIB, "a signing key file");
+
+/// Reads the key file at `path` (a regular file of at most [`KEY_FILE_LIMIT`]).
 pub fn load_key(path: &Path) -> Result<[u8; 32], TransportError> {
     let err = |reason: String| TransportError::Key {
         path: path.display().to_string(),
         reason,
     };
-    let content = std::fs::read(path).map_err(|e| err(e.to_string()))?;
+    let content = landsim_files::read_limited(path, KEY_FILE_LIMIT).map_err(|e| err(e.reason()))?;
     key_from_bytes(&content).ok_or_else(|| err("empty or not text".to_string()))
 }
 

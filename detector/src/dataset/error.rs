@@ -11,6 +11,12 @@ pub enum DatasetError {
         /// The missing file.
         path: String,
     },
+    /// An input file could not be read: missing, not a regular file, over its size limit.
+    #[error(transparent)]
+    Input(#[from] landsim_files::ReadError),
+    /// An output could not be written (names the path and the reason).
+    #[error(transparent)]
+    Output(#[from] landsim_files::WriteError),
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     File {

@@ -38,7 +38,12 @@ pub fn list_frames(dir: &Path) -> Result<Vec<PathBuf>, DatasetError> {
     Ok(out)
 }
 
-/// Reads and validates the labelled frame in folder `dir`.
+/// The largest `meta.json` read: 1 MiB (a frame's metadata is under 1 KiB).
+pub const META_LIMIT: landsim_files::Limit =
+    landsim_files::Limit::new(landsim_files::MIB, "a frame's meta.json");
+
+/// Reads and validates the labelled frame in folder `dir`: `meta.json` within
+/// [`META_LIMIT`], the PNGs within the limits of [`crate::io`].
 pub fn read_frame(dir: &Path) -> Result<LabelledFrame, DatasetError> {
     let meta_path = dir.join(META_FILE);
     let depth_path = dir.join(DEPTH_FILE);
@@ -47,10 +52,7 @@ pub fn read_frame(dir: &Path) -> Result<LabelledFrame, DatasetError> {
             return Err(DatasetError::Missing { path: shown(p) });
         }
     }
-    let text = fs::read_to_string(&meta_path).map_err(|source| DatasetError::File {
-        path: shown(&meta_path),
-        source,
-    })?;
+    let text = landsim_files::read_text_limited(&meta_path, META_LIMIT)?;
     let meta = Meta::parse(&text, &shown(&meta_path))?;
     let img =
         io::read_depth_png(&depth_path, meta.depth_units.units_per_m()).map_err(|source| {

@@ -10,6 +10,9 @@ pub enum ExportError {
     /// A scene or scenario file is wrong (names file, line, column and field).
     #[error(transparent)]
     Scene(#[from] ScenarioError),
+    /// An input file could not be read (missing, not a regular file, over its limit).
+    #[error(transparent)]
+    Input(#[from] landsim_files::ReadError),
     /// A file or folder could not be read.
     #[error("{}: cannot read: {source}", path.display())]
     Read {
@@ -75,6 +78,7 @@ impl ExportError {
             self,
             ExportError::Scene(_)
                 | ExportError::Read { .. }
+                | ExportError::Input(_)
                 | ExportError::NoCamera { .. }
                 | ExportError::NoSources { .. }
                 | ExportError::OutputOccupied { .. }

@@ -118,6 +118,13 @@ fn default_pitch_period() -> f64 {
     9.0
 }
 
+/// The largest dataset scene file read: the scenario file limit,
+/// [`crate::format::load::SCENARIO_FILE_LIMIT`] (4 MiB).
+pub const DATASET_SCENE_LIMIT: landsim_files::Limit = landsim_files::Limit::new(
+    crate::format::load::SCENARIO_FILE_LIMIT.bytes,
+    "a dataset scene file",
+);
+
 /// A dataset scene that parsed and passed every meaning check.
 #[derive(Debug, Clone)]
 pub struct DatasetScene {
@@ -129,14 +136,11 @@ pub struct DatasetScene {
     pub file: DatasetSceneFile,
 }
 
-/// Reads and checks the dataset scene at `path`.
+/// Reads and checks the dataset scene at `path` (a regular file of at most
+/// [`DATASET_SCENE_LIMIT`]).
 pub fn load_scene(path: &Path) -> Result<DatasetScene, ScenarioError> {
-    let source = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-        path: path.to_path_buf(),
-        at: None,
-        field: None,
-        message: format!("cannot read the file: {e}"),
-    })?;
+    let source = landsim_files::read_text_limited(path, DATASET_SCENE_LIMIT)
+        .map_err(|e| ScenarioError::unreadable(&e))?;
     parse_scene(path, &source)
 }
 

@@ -59,10 +59,11 @@ fn is_dataset_scene(text: &str) -> bool {
 
 /// Reads one file as a dataset scene or a scenario (which must carry a depth camera).
 pub fn open_file(file: &Path) -> Result<Source, ExportError> {
-    let text = std::fs::read_to_string(file).map_err(|source| ExportError::Read {
-        path: file.to_path_buf(),
-        source,
-    })?;
+    let limit = landsim_files::Limit::new(
+        crate::format::load::SCENARIO_FILE_LIMIT.bytes,
+        "a dataset scene or scenario file",
+    );
+    let text = landsim_files::read_text_limited(file, limit)?;
     if is_dataset_scene(&text) {
         return Ok(Source::Scene(Box::new(scene::parse_scene(file, &text)?)));
     }

@@ -49,12 +49,13 @@ impl fmt::Display for ScenarioError {
 impl std::error::Error for ScenarioError {}
 
 impl ScenarioError {
-    fn io(path: &Path, e: &std::io::Error) -> Self {
+    /// The file could not be read (missing, not a regular file, over its size limit).
+    pub(crate) fn unreadable(e: &landsim_files::ReadError) -> Self {
         ScenarioError {
-            path: path.to_path_buf(),
+            path: e.path().to_path_buf(),
             at: None,
             field: None,
-            message: format!("cannot read the file: {e}"),
+            message: e.reason(),
         }
     }
 
@@ -68,9 +69,16 @@ impl ScenarioError {
     }
 }
 
-/// Reads and checks the scenario at `path`.
+/// The largest scenario or dataset scene file read: 4 MiB. The library's files are a few
+/// KiB; 4 MiB holds some 40 000 obstacles, far more than any scene is meant to carry.
+pub const SCENARIO_FILE_LIMIT: landsim_files::Limit =
+    landsim_files::Limit::new(4 * landsim_files::MIB, "a scenario file");
+
+/// Reads and checks the scenario at `path` (a regular file of at most
+/// [`SCENARIO_FILE_LIMIT`]).
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let source = std::fs::read_to_string(path).map_err(|e| ScenarioError::io(path, &e))?;
+    let source = landsim_files::read_text_limited(path, SCENARIO_FILE_LIMIT)
+        .map_err(|e| ScenarioError::unreadable(&e))?;
     parse(path, &source)
 }
 
