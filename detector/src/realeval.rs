@@ -415,10 +415,10 @@ pub fn write_rgb_png(
         path: path.display().to_string(),
         message: m,
     };
-    let tmp = path.with_extension("png.tmp");
+    let write_err = |e: landsim_files::WriteError| err(format!("cannot {}: {}", e.action, e.cause));
+    let mut file = landsim_files::AtomicFile::create(path).map_err(write_err)?;
     {
-        let f = std::fs::File::create(&tmp).map_err(|e| err(e.to_string()))?;
-        let mut enc = png::Encoder::new(std::io::BufWriter::new(f), width as u32, height as u32);
+        let mut enc = png::Encoder::new(&mut file, width as u32, height as u32);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         let mut w = enc.write_header().map_err(|e| err(e.to_string()))?;
@@ -426,5 +426,6 @@ pub fn write_rgb_png(
             .map_err(|e| err(e.to_string()))?;
         w.finish().map_err(|e| err(e.to_string()))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+    file.commit().map_err(write_err)?;
+    Ok(())
 }

@@ -3,7 +3,7 @@
 
 use crate::companion::KeyFrame;
 use crate::format;
-use crate::report::{self, atomic, RunResult};
+use crate::report::{self, RunResult};
 use crate::runner::{self, RunOptions};
 use std::path::{Path, PathBuf};
 
@@ -221,7 +221,7 @@ fn write_key_frame(dir: &Path, kf: &KeyFrame) -> Result<(), String> {
 }
 
 fn write_png(path: &Path, w: u32, h: u32, depth: png::BitDepth, data: &[u8]) -> Result<(), String> {
-    atomic::write_atomic_with(path, |out| {
+    landsim_files::write_atomic_with(path, |out| {
         let mut enc = png::Encoder::new(out, w, h);
         enc.set_color(png::ColorType::Grayscale);
         enc.set_depth(depth);

@@ -49,7 +49,6 @@ pub fn write_frame(dir: &Path, frame: &LabelledFrame) -> Result<(), DatasetError
     };
     let text =
         serde_json::to_string_pretty(&frame.meta).map_err(|e| err(std::io::Error::other(e)))?;
-    let tmp = meta_path.with_extension("json.tmp");
-    fs::write(&tmp, text + "\n").map_err(err)?;
-    fs::rename(&tmp, &meta_path).map_err(err)
+    landsim_files::write_atomic(&meta_path, (text + "\n").as_bytes())?;
+    Ok(())
 }

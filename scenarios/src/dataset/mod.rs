@@ -30,7 +30,7 @@ pub use error::ExportError;
 pub use scene::{load_scene, parse_scene, CameraPath, DatasetScene, DatasetSceneFile};
 pub use source::{open, open_file, CaptureOptions, Source};
 
-use crate::report::atomic::write_atomic;
+use landsim_files::write_atomic;
 use std::path::{Path, PathBuf};
 
 /// Name of the per-frame index at the top of a dataset.
@@ -97,7 +97,12 @@ pub fn export(
     if partial.exists() {
         std::fs::remove_dir_all(&partial).map_err(write_err(&partial))?;
     }
-    std::fs::create_dir_all(&partial).map_err(write_err(&partial))?;
+    // Checked writable before any frame is made; removed on every error path.
+    landsim_files::prepare_output_dir(&partial).map_err(|e| ExportError::Write {
+        path: e.path,
+        source: e.cause,
+    })?;
+    let partial = landsim_files::TempPath::new(partial);
     let mut index = String::new();
     let mut per_source = Vec::new();
     let mut k = 0usize;
@@ -108,9 +113,9 @@ pub fn export(
          -> Result<(), ExportError> {
             let name = format!("frame_{k:0digits$}");
             let (lf, record) = capture::labelled_frame(&name, frame, ids, ctx)?;
-            detector::dataset::write_frame(&partial.join(&name), &lf)?;
+            detector::dataset::write_frame(&partial.path().join(&name), &lf)?;
             let line = serde_json::to_string(&record).map_err(|e| ExportError::Write {
-                path: partial.join(INDEX_FILE),
+                path: partial.path().join(INDEX_FILE),
                 source: std::io::Error::other(e),
             })?;
             index.push_str(&line);
@@ -128,12 +133,18 @@ pub fn export(
         }
         per_source.push((source.name().to_string(), got));
     }
-    let index_path = partial.join(INDEX_FILE);
-    write_atomic(&index_path, index.as_bytes()).map_err(write_err(&index_path))?;
+    let index_path = partial.path().join(INDEX_FILE);
+    write_atomic(&index_path, index.as_bytes()).map_err(|e| ExportError::Write {
+        path: e.path,
+        source: e.cause,
+    })?;
     if out.exists() {
         std::fs::remove_dir_all(out).map_err(write_err(out))?;
     }
-    std::fs::rename(&partial, out).map_err(write_err(out))?;
+    partial.persist(out).map_err(|e| ExportError::Write {
+        path: e.path,
+        source: e.cause,
+    })?;
     Ok(ExportSummary {
         out: out.to_path_buf(),
         frames: k,

@@ -5,11 +5,12 @@
 //! A run has no wall clock, so packet times are simulated time added to a fixed epoch
 //! ([`SIM_EPOCH_US`]): the log is as deterministic as the run.
 //!
-//! The log is written to `NAME.tmp` and renamed to `NAME` by [`TlogWriter::finish`], so an
-//! interrupted run never leaves a log that looks complete.
+//! The log is written to `.NAME.tmp` and renamed to `NAME` by [`TlogWriter::finish`], so an
+//! interrupted run never leaves a log that looks complete; a writer dropped unfinished (the
+//! run failed) removes its temporary file.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use landsim_files::AtomicFile;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Simulated time zero in tlog timestamps: 2026-01-01T00:00:00Z, in microseconds.
@@ -18,23 +19,15 @@ pub const SIM_EPOCH_US: u64 = 1_767_225_600_000_000;
 /// Writes a `.tlog` file.
 #[derive(Debug)]
 pub struct TlogWriter {
-    out: BufWriter<File>,
-    temp_path: PathBuf,
-    final_path: PathBuf,
+    out: AtomicFile,
     packets: u64,
 }
 
 impl TlogWriter {
     /// Starts a log that will be published at `path` when finished.
     pub fn create(path: &Path) -> std::io::Result<Self> {
-        let temp_path = crate::report::atomic::temp_path_for(path);
-        let file = File::create(&temp_path)?;
-        Ok(TlogWriter {
-            out: BufWriter::new(file),
-            temp_path,
-            final_path: path.to_path_buf(),
-            packets: 0,
-        })
+        let out = AtomicFile::create(path).map_err(|e| e.cause)?;
+        Ok(TlogWriter { out, packets: 0 })
     }
 
     /// Appends one packet stamped `time_us` (microseconds since the Unix epoch).
@@ -47,7 +40,7 @@ impl TlogWriter {
 
     /// The path the log will have once finished.
     pub fn path(&self) -> &Path {
-        &self.final_path
+        self.out.target()
     }
 
     /// Packets written so far.
@@ -56,11 +49,8 @@ impl TlogWriter {
     }
 
     /// Flushes the log and moves it to its final name.
-    pub fn finish(mut self) -> std::io::Result<PathBuf> {
-        self.out.flush()?;
-        self.out.get_ref().sync_all()?;
-        std::fs::rename(&self.temp_path, &self.final_path)?;
-        Ok(self.final_path)
+    pub fn finish(self) -> std::io::Result<PathBuf> {
+        self.out.commit().map_err(|e| e.cause)
     }
 }
 

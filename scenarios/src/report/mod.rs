@@ -1,7 +1,6 @@
 //! What a run leaves behind: `result.json`, `trajectory.csv` and `flight.png`, each written
 //! atomically so an interrupted run never leaves a file that looks whole.
 
-pub mod atomic;
 pub mod plot;
 pub mod result;
 pub mod topdown;
@@ -29,6 +28,15 @@ pub enum ReportError {
     /// The result could not be serialised.
     #[error("serialising the result: {0}")]
     Json(#[from] serde_json::Error),
+}
+
+impl From<landsim_files::WriteError> for ReportError {
+    fn from(e: landsim_files::WriteError) -> Self {
+        ReportError::Io {
+            path: e.path,
+            source: e.cause,
+        }
+    }
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
@@ -61,21 +69,19 @@ pub fn write_run(
         trajectory: dir.join("trajectory.csv"),
         plot: dir.join("flight.png"),
     };
-    atomic::write_atomic_with(&files.trajectory, |w| {
+    landsim_files::write_atomic_with(&files.trajectory, |w| {
         writeln!(w, "{CSV_HEADER}")?;
         for s in samples {
             writeln!(w, "{}", s.csv_row())?;
         }
         Ok(())
-    })
-    .map_err(io_err(&files.trajectory))?;
+    })?;
     let title = format!(
         "{} (seed {}): {}",
         result.scenario, result.seed, result.outcome
     );
     plot::write_flight_plot(&files.plot, &title, samples)?;
     // result.json goes last: its presence means the folder is complete.
-    atomic::write_atomic(&files.result, result.to_json()?.as_bytes())
-        .map_err(io_err(&files.result))?;
+    landsim_files::write_atomic(&files.result, result.to_json()?.as_bytes())?;
     Ok(files)
 }

@@ -1,7 +1,7 @@
 //! The flight plot: horizontal position and altitude against time, as a PNG.
 
-use super::atomic::temp_path_for;
 use crate::runner::trajectory::TrajectorySample;
+use landsim_files::{temp_path_keeping_extension, TempPath};
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -25,6 +25,15 @@ pub enum PlotError {
         /// The I/O error.
         source: std::io::Error,
     },
+}
+
+impl From<landsim_files::WriteError> for PlotError {
+    fn from(e: landsim_files::WriteError) -> Self {
+        PlotError::Io {
+            path: e.path.display().to_string(),
+            source: e.cause,
+        }
+    }
 }
 
 /// Font family name under which the embedded DejaVu Sans is registered.
@@ -64,10 +73,11 @@ pub fn write_flight_plot(
     samples: &[TrajectorySample],
 ) -> Result<(), PlotError> {
     ensure_font();
-    let temp = temp_path_for(path).with_extension("png");
+    // Removed on every early return below (declared before the backend, so dropped after it).
+    let temp = TempPath::new(temp_path_keeping_extension(path));
     let t_end = samples.last().map_or(1.0, |s| s.time_s.max(1.0));
     {
-        let root = BitMapBackend::new(&temp, (1000, 700)).into_drawing_area();
+        let root = BitMapBackend::new(temp.path(), (1000, 700)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
         let root = root
             .titled(title, (FONT, 22))
@@ -134,8 +144,5 @@ pub fn write_flight_plot(
             .map_err(|e| draw_err(path, e))?;
         root.present().map_err(|e| draw_err(path, e))?;
     }
-    std::fs::rename(&temp, path).map_err(|source| PlotError::Io {
-        path: path.display().to_string(),
-        source,
-    })
+    Ok(temp.persist(path)?)
 }

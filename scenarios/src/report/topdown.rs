@@ -1,9 +1,9 @@
 //! The top-down picture of a run: obstacle footprints, drop-offs, sunlit patches, the flown
 //! track, the companion's chosen landing point and the touchdown.
 
-use super::atomic::temp_path_for;
 use super::plot::{ensure_font, PlotError, FONT};
 use crate::runner::trajectory::TrajectorySample;
+use landsim_files::{temp_path_keeping_extension, TempPath};
 use plotters::prelude::*;
 use sim::scene::{rotation_from_rpy_deg, Scene, Shape};
 use std::path::Path;
@@ -108,9 +108,10 @@ pub fn write_topdown(
     }
     let half = 0.5 * (x1 - x0).max(y1 - y0) + 0.5;
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-    let temp = temp_path_for(path).with_extension("png");
+    // Removed on every early return below (declared before the backend, so dropped after it).
+    let temp = TempPath::new(temp_path_keeping_extension(path));
     {
-        let root = BitMapBackend::new(&temp, (800, 800)).into_drawing_area();
+        let root = BitMapBackend::new(temp.path(), (800, 800)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let mut chart = ChartBuilder::on(&root)
             .margin(15)
@@ -184,10 +185,7 @@ pub fn write_topdown(
             .map_err(|e| err(&e))?;
         root.present().map_err(|e| err(&e))?;
     }
-    std::fs::rename(&temp, path).map_err(|source| PlotError::Io {
-        path: path.display().to_string(),
-        source,
-    })
+    Ok(temp.persist(path)?)
 }
 
 fn pts_track(samples: &[TrajectorySample]) -> Vec<(f64, f64)> {

@@ -22,7 +22,6 @@ pub use method::{parse_methods, SweepMethod};
 pub use range::parse_range;
 pub use roc::{sweep, SweepConfig, SweepError, SweepReport};
 
-use crate::report::atomic::write_atomic;
 use detector::dataset::{self, DatasetError, LabelledFrame};
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -54,9 +53,9 @@ pub fn read_dataset(dir: &Path) -> Result<Vec<LabelledFrame>, DatasetError> {
 }
 
 fn write(path: &Path, text: &str) -> Result<(), OutputError> {
-    write_atomic(path, text.as_bytes()).map_err(|source| OutputError::Io {
-        path: path.to_path_buf(),
-        source,
+    landsim_files::write_atomic(path, text.as_bytes()).map_err(|e| OutputError::Io {
+        path: e.path,
+        source: e.cause,
     })
 }
 

@@ -5,8 +5,8 @@
 
 use super::landing::LandingSweep;
 use super::roc::{MethodSweep, SweepReport};
-use crate::report::atomic::temp_path_for;
 use crate::report::plot::{ensure_font, PlotError, FONT};
+use landsim_files::{temp_path_keeping_extension, TempPath};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -280,9 +280,10 @@ fn render(
     draw: impl FnOnce(&Area<'_>) -> Result<(), PlotError>,
 ) -> Result<(), PlotError> {
     ensure_font();
-    let temp = temp_path_for(path).with_extension("png");
+    // Removed on every early return below (declared before the backend, so dropped after it).
+    let temp = TempPath::new(temp_path_keeping_extension(path));
     {
-        let root = BitMapBackend::new(&temp, size).into_drawing_area();
+        let root = BitMapBackend::new(temp.path(), size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
         let root = root
             .titled(title, (FONT, 20))
@@ -290,10 +291,7 @@ fn render(
         draw(&root)?;
         root.present().map_err(|e| draw_err(path, e))?;
     }
-    std::fs::rename(&temp, path).map_err(|source| PlotError::Io {
-        path: path.display().to_string(),
-        source,
-    })
+    Ok(temp.persist(path)?)
 }
 
 fn indexed(report: &SweepReport) -> Vec<(usize, &MethodSweep)> {

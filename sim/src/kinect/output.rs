@@ -4,8 +4,7 @@
 //! Every file is written under a temporary name in the target directory and renamed into
 //! place, so an interrupted run never leaves a half-written file that looks whole.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Serialize;
 
@@ -21,18 +20,11 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> KinectError {
     }
 }
 
-/// Writes `bytes` to `path` atomically (temporary sibling + rename).
+/// Writes `bytes` to `path` atomically (temporary sibling + rename; the temporary file is
+/// removed on any error).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), KinectError> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| io_err(path, "expected a file name"))?;
-    let tmp: PathBuf = path.with_file_name(format!(".{name}.tmp"));
-    let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-    f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
-    f.sync_all().map_err(|e| io_err(&tmp, e))?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+    landsim_files::write_atomic(path, bytes)
+        .map_err(|e| io_err(path, format!("cannot {}: {}", e.action, e.cause)))
 }
 
 fn encode_png(
