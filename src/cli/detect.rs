@@ -60,6 +60,9 @@ fn load(path: &Path, scale: f64) -> anyhow::Result<io::DepthImage> {
 /// Runs `landsim detect`.
 pub fn run(args: &DetectArgs) -> anyhow::Result<Verdict> {
     let img = load(&args.frame, args.depth_scale)?;
+    if let Some(out) = &args.out {
+        landsim_files::prepare_output_file(out)?;
+    }
     let base = Intrinsics::kinect_scaled(img.width, img.height);
     let fx = args.fx.unwrap_or(base.fx);
     let k = Intrinsics {

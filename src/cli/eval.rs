@@ -69,13 +69,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
             ))
         })?]
     };
+    if let Some(out) = &args.out {
+        landsim_files::prepare_output_dir(out)?;
+    }
     let frames = load(&args.dir)?;
     let cal = realeval::calibrate_a1(&frames, 5000);
     let mut ev = Evaluator::new(args.threshold, cal.as_ref().map(|c| c.1))
         .map_err(|e| bad_input(e.to_string()))?;
-    if let Some(out) = &args.out {
-        std::fs::create_dir_all(out)?;
-    }
     let mut rows = Vec::new();
     println!(
         "{:<20} {:<10} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6} {:>6} {:>8} {:>8}",
@@ -174,9 +174,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
             check_failures: &failures,
         };
         let p = out.join("eval.json");
-        let tmp = out.join("eval.json.tmp");
-        std::fs::write(&tmp, serde_json::to_string_pretty(&json)? + "\n")?;
-        std::fs::rename(&tmp, &p)?;
+        landsim_files::write_atomic(&p, (serde_json::to_string_pretty(&json)? + "\n").as_bytes())?;
         println!("wrote {}", p.display());
     }
     if args.check {

@@ -1,5 +1,7 @@
 //! Subcommands of the `landsim` binary, one module each, and the exit-code convention they
-//! share: 0 all checks passed, 1 a check failed, 2 bad input or usage.
+//! share: 0 all checks passed, 1 a check failed (or `detect` found the zone unsafe), 2 an
+//! error — bad input or usage, an input that cannot be read, an output that cannot be
+//! written. Exit 1 is only ever a verdict ([`Verdict::CheckFailed`]), never an error.
 
 pub mod bench;
 pub mod dataset;
@@ -59,14 +61,11 @@ pub fn bad_input(message: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(BadInput(message.into()))
 }
 
-/// Exit code for an error: 2 when any cause in its chain is [`BadInput`], otherwise 1.
-pub fn error_exit_code(error: &anyhow::Error) -> ExitCode {
-    if error
-        .chain()
-        .any(|c| c.downcast_ref::<BadInput>().is_some())
-    {
-        ExitCode::from(2)
-    } else {
-        ExitCode::from(1)
-    }
+/// Exit code for an error: always 2. Exit 1 means "a check failed" or "unsafe", a verdict
+/// a command reaches by running to its end; an error — bad input ([`BadInput`]), an input
+/// file that cannot be read, an output that cannot be written (before the work, or later:
+/// a full disk), or any other failure — is exit 2, with a message that names the path or
+/// the field and the reason.
+pub fn error_exit_code(_error: &anyhow::Error) -> ExitCode {
+    ExitCode::from(2)
 }

@@ -57,6 +57,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<Verdict> {
         ..RunOptions::default()
     };
     let seed = args.seed.unwrap_or(scenario.file.seed);
+    landsim_files::prepare_output_dir(&args.out)?;
     let mut runner = Runner::new(&scenario, &options)?;
     while runner.time_s() < args.at && runner.ended().is_none() {
         runner.step()?;

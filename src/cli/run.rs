@@ -33,8 +33,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("creating output folder {}", out.display()))?;
+    landsim_files::prepare_output_dir(&out)?;
     let renderer = args
         .renderer
         .parse()

@@ -110,8 +110,7 @@ pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-serve", scenario.name)));
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("creating output folder {}", out.display()))?;
+    landsim_files::prepare_output_dir(&out)?;
     let options = ServeOptions {
         addresses,
         speedup: args.speedup,

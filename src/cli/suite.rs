@@ -4,8 +4,8 @@
 use super::{bad_input, Verdict};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
+use landsim_files::write_atomic;
 use rayon::prelude::*;
-use scenarios::report::atomic::write_atomic;
 use scenarios::suite::{self, Entry};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -125,8 +125,10 @@ pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
         let (i, n) = parse_shard(s)?;
         jobs = suite::shard(jobs, i, n);
     }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    landsim_files::prepare_output_dir(&args.out)?;
+    if let Some(path) = &args.junit {
+        landsim_files::prepare_output_file(path)?;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))
         .build()
@@ -150,11 +152,9 @@ pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
     println!("{passed} passed, {} failed", entries.len() - passed);
     let summary = serde_json::to_string_pretty(&entries)? + "\n";
     let summary_path = args.out.join("summary.json");
-    write_atomic(&summary_path, summary.as_bytes())
-        .with_context(|| format!("writing {}", summary_path.display()))?;
+    write_atomic(&summary_path, summary.as_bytes())?;
     if let Some(path) = &args.junit {
-        write_atomic(path, junit(&entries)?.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
+        write_atomic(path, junit(&entries)?.as_bytes())?;
     }
     Ok(Verdict::from_ok(passed == entries.len()))
 }

@@ -97,6 +97,7 @@ fn roc(args: &SweepArgs, dir: &std::path::Path) -> anyhow::Result<Verdict> {
             args.growth
         )));
     }
+    landsim_files::prepare_output_dir(&args.out)?;
     let start = Instant::now();
     let frames = sweep::read_dataset(dir).map_err(|e| bad_input(e.to_string()))?;
     let config = SweepConfig {
@@ -174,6 +175,7 @@ fn landing(args: &SweepArgs, dir: &std::path::Path) -> anyhow::Result<Verdict> {
         renderer,
         clearance_m: args.clearance,
     };
+    landsim_files::prepare_output_dir(&args.out)?;
     let start = Instant::now();
     let runs = values.len() * scenarios.len() * args.seeds as usize;
     let bar = progress_bar(runs as u64, "runs");
