@@ -46,6 +46,25 @@ fn missing_meta_names_the_file() {
 }
 
 #[test]
+fn meta_or_mask_that_is_not_a_regular_file_is_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path().join("f");
+    good_frame(&d);
+    fs::remove_file(d.join("meta.json")).unwrap();
+    fs::create_dir(d.join("meta.json")).unwrap();
+    let e = dataset::read_frame(&d).unwrap_err();
+    assert!(matches!(e, DatasetError::Input(_)), "{e}");
+    assert!(e.to_string().contains("meta.json: not a regular file (a folder)"), "{e}");
+    // A mask that is a folder is refused too, not silently ignored.
+    fs::remove_dir(d.join("meta.json")).unwrap();
+    fs::write(d.join("meta.json"), META).unwrap();
+    fs::remove_file(d.join("floor_weak.png")).unwrap();
+    fs::create_dir(d.join("floor_weak.png")).unwrap();
+    let e = dataset::read_frame(&d).unwrap_err();
+    assert!(e.to_string().contains("not a regular file"), "{e}");
+}
+
+#[test]
 fn mask_of_another_size_names_the_mask() {
     let t = tempfile::tempdir().unwrap();
     let d = t.path().join("f");

@@ -48,7 +48,7 @@ pub fn read_frame(dir: &Path) -> Result<LabelledFrame, DatasetError> {
     let meta_path = dir.join(META_FILE);
     let depth_path = dir.join(DEPTH_FILE);
     for p in [&meta_path, &depth_path] {
-        if !p.is_file() {
+        if !p.exists() {
             return Err(DatasetError::Missing { path: shown(p) });
         }
     }
@@ -63,7 +63,7 @@ pub fn read_frame(dir: &Path) -> Result<LabelledFrame, DatasetError> {
         })?;
     let weak = dir.join(WEAK_MASK_FILE);
     let exact = dir.join(EXACT_MASK_FILE);
-    let (mask_path, kind) = match (weak.is_file(), exact.is_file()) {
+    let (mask_path, kind) = match (weak.exists(), exact.exists()) {
         (true, true) => return Err(DatasetError::TwoMasks { path: shown(dir) }),
         (true, false) => (Some(weak), LabelKind::Weak),
         (false, true) => (Some(exact), LabelKind::Exact),
