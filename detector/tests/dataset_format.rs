@@ -54,7 +54,11 @@ fn meta_or_mask_that_is_not_a_regular_file_is_refused() {
     fs::create_dir(d.join("meta.json")).unwrap();
     let e = dataset::read_frame(&d).unwrap_err();
     assert!(matches!(e, DatasetError::Input(_)), "{e}");
-    assert!(e.to_string().contains("meta.json: not a regular file (a folder)"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("meta.json: not a regular file (a folder)"),
+        "{e}"
+    );
     // A mask that is a folder is refused too, not silently ignored.
     fs::remove_dir(d.join("meta.json")).unwrap();
     fs::write(d.join("meta.json"), META).unwrap();
