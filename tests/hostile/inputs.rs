@@ -4,8 +4,9 @@
 //!
 //! Every command runs under [`HANG_LIMIT`]: it is killed and the test fails if it has not
 //! exited by then, so a regression to a blocking read or a late output check fails instead
-//! of hanging. The "before any work" probes use flights far longer than that limit (a 20 000 s
-//! hover, a 60 s wall-clock serve), so an output checked only after the work cannot pass.
+//! of hanging. The "before any work" probes use flights far longer than that limit (an
+//! 80 000 s hover, a 60 s wall-clock serve), so an output checked only after the work cannot
+//! pass.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -93,8 +94,9 @@ fn tree(dir: &Path) -> Vec<String> {
 
 const QUICK: &str = "[[mission]]\nstep = \"arm\"\n";
 
-/// A scenario that would fly for 20 000 simulated seconds: if any command did its work
-/// before checking its output, it would run far past [`HANG_LIMIT`].
+/// A scenario that would fly for 80 000 simulated seconds (minutes of CPU even at several
+/// hundred times real time): a command that did its work before checking its output would
+/// run far past [`HANG_LIMIT`].
 const LONG: &str = "name = \"long\"
 [[mission]]
 step = \"arm\"
@@ -104,11 +106,11 @@ altitude_m = 2.0
 [[mission]]
 step = \"hover\"
 mode = \"guided\"
-duration_s = 20000.0
+duration_s = 80000.0
 [[mission]]
 step = \"land\"
 [expect]
-time_limit_s = 21000.0
+time_limit_s = 86000.0
 ";
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
