@@ -41,6 +41,11 @@ pub struct Entry {
     pub failure: Option<String>,
     /// The artifacts folder.
     pub artifacts: PathBuf,
+    /// When the run's outputs could not be written: the path and the reason. Not in
+    /// `summary.json` (it is in `failure`); the CLI turns it into exit 2, since an output
+    /// error is an error, not a failed check.
+    #[serde(skip)]
+    pub output_error: Option<String>,
 }
 
 /// Scenario files (`*.toml`) directly in `dir`, sorted by name.
@@ -95,6 +100,7 @@ fn failed_entry(name: String, seed: Option<u64>, artifacts: PathBuf, why: String
         wall_time_s: 0.0,
         failure: Some(why),
         artifacts,
+        output_error: None,
     }
 }
 
@@ -149,8 +155,10 @@ pub fn run_loaded(
         }
     };
     let mut failure = failed_checks(&output.result);
+    let mut output_error = None;
     if let Err(e) = write_artifacts(&dir, &scenario.file.world.scene(), &output) {
         failure = Some(format!("writing artifacts: {e}"));
+        output_error = Some(e.to_string());
     }
     let r = &output.result;
     let entry = Entry {
@@ -165,6 +173,7 @@ pub fn run_loaded(
         wall_time_s: r.wall_time_s,
         failure,
         artifacts: dir,
+        output_error,
     };
     (entry, Some(output.result))
 }

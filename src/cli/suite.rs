@@ -156,5 +156,16 @@ pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
     if let Some(path) = &args.junit {
         write_atomic(path, junit(&entries)?.as_bytes())?;
     }
+    let unwritten: Vec<&String> = entries
+        .iter()
+        .filter_map(|e| e.output_error.as_ref())
+        .collect();
+    if let Some(first) = unwritten.first() {
+        anyhow::bail!(
+            "{} of {} runs could not write their outputs (exit 2, not a failed check); first: {first}",
+            unwritten.len(),
+            entries.len()
+        );
+    }
     Ok(Verdict::from_ok(passed == entries.len()))
 }

@@ -450,3 +450,27 @@ fn dataset_checks_its_out_folder_before_rendering() {
     assert_refused(&o, &["plain"]);
     assert_nothing_written(dir.path(), &["cam.toml", "plain"]);
 }
+
+#[test]
+fn suite_run_whose_artifacts_cannot_be_written_is_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = dir.path().join("scenes");
+    std::fs::create_dir(&scenes).unwrap();
+    write(
+        &scenes,
+        "quick.toml",
+        &format!("name = \"quick\"\nseed = 7\n{QUICK}"),
+    );
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    // The run's artifacts folder is taken by a regular file: the flight happens, its
+    // outputs cannot be written, and that is an error (2), not a failed check (1).
+    write(&out, "quick-seed7", "taken\n");
+    let o = landsim(dir.path(), &["suite", s(&scenes), "--out", s(&out)]);
+    assert_refused(&o, &["could not write their outputs", "quick-seed7"]);
+    assert!(
+        out.join("summary.json").is_file(),
+        "the summary is still written"
+    );
+    assert!(tree(dir.path()).iter().all(|n| !n.contains(".tmp")));
+}
