@@ -3,7 +3,7 @@
 
 use crate::companion::KeyFrame;
 use crate::format;
-use crate::report::{self, atomic, RunResult};
+use crate::report::{self, RunResult};
 use crate::runner::{self, RunOptions};
 use std::path::{Path, PathBuf};
 
@@ -41,6 +41,11 @@ pub struct Entry {
     pub failure: Option<String>,
     /// The artifacts folder.
     pub artifacts: PathBuf,
+    /// When the run's outputs could not be written: the path and the reason. Not in
+    /// `summary.json` (it is in `failure`); the CLI turns it into exit 2, since an output
+    /// error is an error, not a failed check.
+    #[serde(skip)]
+    pub output_error: Option<String>,
 }
 
 /// Scenario files (`*.toml`) directly in `dir`, sorted by name.
@@ -128,6 +133,7 @@ fn failed_entry(name: String, seed: Option<u64>, artifacts: PathBuf, why: String
         wall_time_s: 0.0,
         failure: Some(why),
         artifacts,
+        output_error: None,
     }
 }
 
@@ -183,8 +189,10 @@ pub fn run_loaded(
         }
     };
     let mut failure = failed_checks(&output.result);
+    let mut output_error = None;
     if let Err(e) = write_artifacts(&dir, &scenario.file.world.scene(), &output) {
         failure = Some(format!("writing artifacts: {e}"));
+        output_error = Some(e.to_string());
     }
     let r = &output.result;
     let entry = Entry {
@@ -199,6 +207,7 @@ pub fn run_loaded(
         wall_time_s: r.wall_time_s,
         failure,
         artifacts: dir,
+        output_error,
     };
     (entry, Some(output.result))
 }
@@ -255,7 +264,7 @@ fn write_key_frame(dir: &Path, kf: &KeyFrame) -> Result<(), String> {
 }
 
 fn write_png(path: &Path, w: u32, h: u32, depth: png::BitDepth, data: &[u8]) -> Result<(), String> {
-    atomic::write_atomic_with(path, |out| {
+    landsim_files::write_atomic_with(path, |out| {
         let mut enc = png::Encoder::new(out, w, h);
         enc.set_color(png::ColorType::Grayscale);
         enc.set_depth(depth);

@@ -50,12 +50,13 @@ impl fmt::Display for ScenarioError {
 impl std::error::Error for ScenarioError {}
 
 impl ScenarioError {
-    fn io(path: &Path, e: &std::io::Error) -> Self {
+    /// The file could not be read (missing, not a regular file, over its size limit).
+    pub(crate) fn unreadable(e: &landsim_files::ReadError) -> Self {
         ScenarioError {
-            path: path.to_path_buf(),
+            path: e.path().to_path_buf(),
             at: None,
             field: None,
-            message: format!("cannot read the file: {e}"),
+            message: e.reason(),
         }
     }
 
@@ -69,8 +70,14 @@ impl ScenarioError {
     }
 }
 
-/// Reads and checks the scenario at `path`. A scenario with nothing to fly (no
-/// `[[mission]]` steps and no `[companion]`) is an error; see [`load_world`] for `serve`.
+/// The largest scenario or dataset scene file read: 4 MiB. The library's files are a few
+/// KiB; 4 MiB holds some 40 000 obstacles, far more than any scene is meant to carry.
+pub const SCENARIO_FILE_LIMIT: landsim_files::Limit =
+    landsim_files::Limit::new(4 * landsim_files::MIB, "a scenario file");
+
+/// Reads and checks the scenario at `path` (a regular file of at most
+/// [`SCENARIO_FILE_LIMIT`]). A scenario with nothing to fly (no `[[mission]]` steps and no
+/// `[companion]`) is an error; see [`load_world`] for `serve`.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
     load_as(path, Needs::Mission)
 }
@@ -82,7 +89,8 @@ pub fn load_world(path: &Path) -> Result<Scenario, ScenarioError> {
 }
 
 fn load_as(path: &Path, needs: Needs) -> Result<Scenario, ScenarioError> {
-    let source = std::fs::read_to_string(path).map_err(|e| ScenarioError::io(path, &e))?;
+    let source = landsim_files::read_text_limited(path, SCENARIO_FILE_LIMIT)
+        .map_err(|e| ScenarioError::unreadable(&e))?;
     parse_as(path, &source, needs)
 }
 
