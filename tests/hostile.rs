@@ -4,6 +4,9 @@
 //!
 //! Every test is bounded in time and talks only to 127.0.0.1.
 
+#[path = "hostile/bounded.rs"]
+mod bounded;
+
 #[path = "hostile/transport.rs"]
 mod transport;
 

@@ -125,28 +125,32 @@ proptest! {
         rays in prop::collection::vec((v3(8.0), v3(1.0), any::<prop::sample::Index>(), 0.1..120.0f64, any::<bool>()), 64),
     ) {
         let rs = RayScene::new(&scene);
-        let mut hits = 0;
         for (o, jitter, target, t_max, aimed) in rays {
             let o = DVec3::from_array(o);
-            let d = if aimed && !scene.obstacles.is_empty() {
-                let c = DVec3::from_array(scene.obstacles[target.index(scene.obstacles.len())].shape.center());
-                c - o + 0.2 * DVec3::from_array(jitter)
-            } else {
-                DVec3::from_array(jitter)
-            };
+            let mut d = DVec3::from_array(jitter);
+            if aimed && !scene.obstacles.is_empty() {
+                let shape = &scene.obstacles[target.index(scene.obstacles.len())].shape;
+                let c = DVec3::from_array(shape.center());
+                // Straight at the centre: it lies inside every solid primitive (a mesh's
+                // `center_m` is only its vertices' origin), so with t_max >= 1 the ray
+                // must hit something.
+                let exact = rs.cast_obstacles(o, c - o, t_max);
+                prop_assert!(same_hit(exact, rs.cast_obstacles_linear(o, c - o, t_max)));
+                if t_max >= 1.0 && !matches!(shape, Shape::Mesh { .. }) && (c - o).length() > 1e-3 {
+                    prop_assert!(exact.is_some(), "a ray through a solid's centre missed: o = {o}, c = {c}");
+                }
+                d = c - o + 0.2 * d;
+            }
             if d.length_squared() < 1e-6 {
                 continue;
             }
             let fast = rs.cast_obstacles(o, d, t_max);
             let slow = rs.cast_obstacles_linear(o, d, t_max);
-            hits += usize::from(slow.is_some());
             prop_assert!(same_hit(fast, slow), "o = {o}, d = {d}, t_max = {t_max}: {fast:?} vs {slow:?}");
             // Axis-aligned rays (zero direction components) take the slab test's other branch.
             let axis = DVec3::new(0.0, 0.0, -d.z.signum());
             prop_assert!(same_hit(rs.cast_obstacles(o, axis, t_max), rs.cast_obstacles_linear(o, axis, t_max)));
         }
-        // Half the rays are aimed at an obstacle: some of them must hit.
-        prop_assert!(scene.obstacles.is_empty() || hits > 0);
     }
 
     /// A small camera anywhere above or among the obstacles, any attitude: the culled render

@@ -8,59 +8,17 @@
 //! 80 000 s hover, a 60 s wall-clock serve), so an output checked only after the work cannot
 //! pass.
 
+use crate::bounded::{s, Finished};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
 /// The longest any probe may run before it counts as hung.
 const HANG_LIMIT: Duration = Duration::from_secs(20);
 
-struct Outcome {
-    code: Option<i32>,
-    stderr: String,
-}
-
 /// Runs `landsim ARGS` in `dir` with stdin closed; kills it and fails after [`HANG_LIMIT`].
-fn landsim(dir: &Path, args: &[&str]) -> Outcome {
-    let stdout_path = dir.join(".probe-stdout");
-    let stderr_path = dir.join(".probe-stderr");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_landsim"))
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(std::fs::File::create(&stdout_path).unwrap())
-        .stderr(std::fs::File::create(&stderr_path).unwrap())
-        .spawn()
-        .expect("the landsim binary starts");
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if start.elapsed() > HANG_LIMIT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!(
-                "landsim {} still running after {} s (hung or doing the work before the check); \
-                 stderr so far: {}",
-                args.join(" "),
-                HANG_LIMIT.as_secs(),
-                std::fs::read_to_string(&stderr_path).unwrap_or_default()
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let stderr = std::fs::read_to_string(&stderr_path).unwrap_or_default();
-    let _ = std::fs::remove_file(&stdout_path);
-    let _ = std::fs::remove_file(&stderr_path);
-    Outcome {
-        code: status.code(),
-        stderr,
-    }
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+fn landsim(dir: &Path, args: &[&str]) -> Finished {
+    crate::bounded::landsim(Some(dir), args, HANG_LIMIT)
 }
 
 /// Makes a FIFO at `path`; false (and the test is skipped) where `mkfifo` is missing.
@@ -119,7 +77,7 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-fn assert_refused(o: &Outcome, needles: &[&str]) {
+fn assert_refused(o: &Finished, needles: &[&str]) {
     assert_eq!(o.code, Some(2), "expected exit 2; stderr: {}", o.stderr);
     for n in needles {
         assert!(o.stderr.contains(n), "stderr lacks {n:?}: {}", o.stderr);

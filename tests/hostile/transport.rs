@@ -108,18 +108,7 @@ impl Served {
 
     fn finish(mut self, limit: Duration) -> serde_json::Value {
         let mut child = self.child.take().unwrap();
-        let start = Instant::now();
-        let status = loop {
-            if let Some(s) = child.try_wait().unwrap() {
-                break s;
-            }
-            if start.elapsed() > limit {
-                let _ = child.kill();
-                let _ = child.wait();
-                panic!("landsim serve did not end within {} s", limit.as_secs());
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        };
+        let status = crate::bounded::wait_or_kill(&mut child, limit, "landsim serve");
         assert!(status.success(), "serve exits 0: {status}");
         let text = std::fs::read_to_string(self.out.join("result.json")).unwrap();
         serde_json::from_str(&text).unwrap()

@@ -5,39 +5,18 @@
 //! Every binary run is spawned with a kill timeout, so a regression (the 1e12 s wait that
 //! used to run forever, the `--speedup 1e-308` that used to hang) fails instead of hanging.
 
+use crate::bounded::s;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Longest any refused input may take to be refused (a debug build, a busy machine).
 const LIMIT: Duration = Duration::from_secs(60);
 
 /// Runs `landsim ARGS` with a kill timeout; returns (exit code, stderr).
 fn landsim(args: &[&str]) -> (i32, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_landsim"))
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the landsim binary starts");
-    let stderr = child.stderr.take().expect("stderr is piped");
-    let reader = std::thread::spawn(move || std::io::read_to_string(stderr).unwrap_or_default());
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("waiting on landsim") {
-            break status;
-        }
-        if start.elapsed() > LIMIT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("`landsim {}` ran past {LIMIT:?}", args.join(" "));
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let err = reader.join().unwrap_or_default();
-    (status.code().unwrap_or(-1), err)
+    let done = crate::bounded::landsim(None, args, LIMIT);
+    (done.code.unwrap_or(-1), done.stderr)
 }
 
 /// Writes `text` as `name` in `dir` and runs `landsim run` on it with a fresh `--out`.
@@ -52,10 +31,6 @@ fn run_scenario(dir: &Path, name: &str, text: &str) -> (i32, String) {
         "a refused scenario writes no result"
     );
     r
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("temporary paths are UTF-8")
 }
 
 /// Asserts exit 2 and that stderr names each of `parts`.
