@@ -21,16 +21,13 @@ fn landsim(dir: &Path, args: &[&str]) -> Finished {
     crate::bounded::landsim(Some(dir), args, HANG_LIMIT)
 }
 
-/// Makes a FIFO at `path`; false (and the test is skipped) where `mkfifo` is missing.
-fn mkfifo(path: &Path) -> bool {
-    let ok = Command::new("mkfifo")
+/// Makes a FIFO at `path` with coreutils' `mkfifo` (the test fails where it cannot).
+fn mkfifo(path: &Path) {
+    let status = Command::new("mkfifo")
         .arg(path)
         .status()
-        .is_ok_and(|st| st.success());
-    if !ok {
-        eprintln!("mkfifo is not available here; skipped");
-    }
-    ok
+        .expect("mkfifo (coreutils) runs");
+    assert!(status.success(), "mkfifo {} failed", path.display());
 }
 
 /// Every file under `dir` (relative names, sorted), folders included.
@@ -88,9 +85,7 @@ fn assert_refused(o: &Finished, needles: &[&str]) {
 fn a_fifo_scenario_is_refused_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let fifo = dir.path().join("scenario.toml");
-    if !mkfifo(&fifo) {
-        return;
-    }
+    mkfifo(&fifo);
     let out = dir.path().join("out");
     let o = landsim(dir.path(), &["run", s(&fifo), "--out", s(&out)]);
     assert_refused(&o, &["scenario.toml", "not a regular file (FIFO)"]);
@@ -100,9 +95,7 @@ fn a_fifo_scenario_is_refused_at_once() {
 #[test]
 fn a_fifo_parm_file_is_refused_at_once() {
     let dir = tempfile::tempdir().unwrap();
-    if !mkfifo(&dir.path().join("tuned.parm")) {
-        return;
-    }
+    mkfifo(&dir.path().join("tuned.parm"));
     let scenario = write(
         dir.path(),
         "s.toml",
@@ -134,9 +127,7 @@ fn dev_zero_as_parm_file_is_refused() {
 fn a_fifo_signing_key_is_refused_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let key = dir.path().join("key");
-    if !mkfifo(&key) {
-        return;
-    }
+    mkfifo(&key);
     let scenario = write(dir.path(), "s.toml", QUICK);
     let o = landsim(
         dir.path(),
@@ -203,9 +194,7 @@ fn a_png_declaring_20000_squared_is_refused_from_its_header() {
 fn detect_refuses_a_fifo_frame_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let frame = dir.path().join("frame.png");
-    if !mkfifo(&frame) {
-        return;
-    }
+    mkfifo(&frame);
     let o = landsim(dir.path(), &["detect", s(&frame)]);
     assert_refused(&o, &["frame.png", "not a regular file (FIFO)"]);
 }
