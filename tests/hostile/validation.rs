@@ -195,6 +195,12 @@ fn a_parm_file_value_that_is_not_finite_names_its_line() {
     .unwrap();
     let text = format!("[vehicle]\nparm_file = \"tuned.parm\"\n{ARM}");
     let r = run_scenario(dir.path(), "parm.toml", &text);
+    assert_eq!(
+        r.1.matches("tuned.parm").count(),
+        1,
+        "the parm file is named once: {}",
+        r.1
+    );
     assert_refused(r, &["tuned.parm:2", "LAND_SPEED", "not finite"]);
 }
 

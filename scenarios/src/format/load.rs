@@ -3,7 +3,7 @@
 
 use super::location::{line_col, locate_field, LineCol};
 use super::schema::{MissionStep, ScenarioFile};
-use autopilot_shim::params::Params;
+use autopilot_shim::params::{ParamError, Params};
 use sim::limits::{self, Range};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -401,14 +401,23 @@ fn resolve_params(path: &Path, source: &str, file: &ScenarioFile) -> Result<Para
     let mut params = Params::defaults();
     if let Some(parm) = &file.vehicle.parm_file {
         let parm_path = path.parent().unwrap_or(Path::new(".")).join(parm);
-        params
-            .load_parm_file(&parm_path)
-            .map_err(|e| ScenarioError {
+        params.load_parm_file(&parm_path).map_err(|e| {
+            // The parm file's own path and line go into the error's location, so the
+            // message does not name the file a second time.
+            let (at, message) = match e {
+                ParamError::Line { line, message, .. } => {
+                    (Some(LineCol { line, column: 1 }), message)
+                }
+                ParamError::Io { message, .. } => (None, message),
+                other => (None, other.to_string()),
+            };
+            ScenarioError {
                 path: parm_path.clone(),
-                at: None,
+                at,
                 field: None,
-                message: e.to_string(),
-            })?;
+                message,
+            }
+        })?;
     }
     for (name, value) in &file.vehicle.params {
         params.set(name, *value).map_err(|e| {
