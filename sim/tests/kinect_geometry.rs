@@ -168,12 +168,7 @@ fn gpu_and_cpu_agree_on_a_cluttered_scene() {
         );
         let a = Agreement::of(&on_gpu, &on_cpu);
         assert!(a.valid_in_both > a.pixels * 9 / 10);
-        assert!(
-            a.depth_fraction() >= 0.99,
-            "depth agreement {}",
-            a.depth_fraction()
-        );
-        assert!(a.id_fraction() >= 0.99, "id agreement {}", a.id_fraction());
+        a.assert_at_least(0.99);
     }
 }
 
@@ -202,12 +197,7 @@ fn gpu_and_cpu_agree_on_sloped_ground_with_obstacles() {
         &shot(&mut gpu(&scene, &cfg, 1), pos, q),
         &shot(&mut cpu(&scene, &cfg, 1), pos, q),
     );
-    assert!(
-        a.depth_fraction() >= 0.99,
-        "depth agreement {}",
-        a.depth_fraction()
-    );
-    assert!(a.id_fraction() >= 0.99, "id agreement {}", a.id_fraction());
+    a.assert_at_least(0.99);
 }
 
 #[test]
@@ -266,12 +256,7 @@ fn obstacles_in_pits_and_sunk_into_the_ground_match_on_both_renderers() {
         // views).
         let a = Agreement::of(&on_gpu, &on_cpu);
         assert!(a.valid_in_both > a.pixels * 9 / 10);
-        assert!(
-            a.depth_fraction() >= 0.999,
-            "depth agreement {}",
-            a.depth_fraction()
-        );
-        assert!(a.id_fraction() >= 0.999, "id agreement {}", a.id_fraction());
+        a.assert_at_least(0.999);
         let sunk = on_cpu
             .1
             .iter()

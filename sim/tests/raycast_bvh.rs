@@ -215,12 +215,7 @@ fn gpu_and_cpu_agree_over_hundreds_of_obstacles() {
             a.id_fraction()
         );
         assert!(a.valid_in_both > a.pixels * 9 / 10);
-        assert!(
-            a.depth_fraction() >= 0.99,
-            "depth agreement {}",
-            a.depth_fraction()
-        );
-        assert!(a.id_fraction() >= 0.99, "id agreement {}", a.id_fraction());
+        a.assert_at_least(0.99);
     }
 }
 

@@ -158,4 +158,19 @@ impl Agreement {
     pub fn id_fraction(&self) -> f64 {
         self.ids_equal as f64 / self.pixels as f64
     }
+
+    /// Asserts that at least `fraction` of the pixels agree, in depth (of those valid in
+    /// both) and in id (of all).
+    pub fn assert_at_least(&self, fraction: f64) {
+        assert!(
+            self.depth_fraction() >= fraction,
+            "depth agreement {} < {fraction}",
+            self.depth_fraction()
+        );
+        assert!(
+            self.id_fraction() >= fraction,
+            "id agreement {} < {fraction}",
+            self.id_fraction()
+        );
+    }
 }
