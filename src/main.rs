@@ -63,7 +63,7 @@ fn main() -> ExitCode {
         Ok(v) => v.exit_code(),
         Err(e) => {
             eprintln!("error: {e:#}");
-            cli::error_exit_code(&e)
+            ExitCode::from(cli::ERROR_EXIT_CODE)
         }
     }
 }

@@ -14,7 +14,6 @@ pub mod serve;
 pub mod suite;
 pub mod sweep;
 
-use std::fmt;
 use std::process::ExitCode;
 
 /// What a subcommand concluded.
@@ -45,28 +44,13 @@ impl Verdict {
     }
 }
 
-/// Marks an error as the user's input being wrong (exit 2) rather than a failure of ours.
-#[derive(Debug)]
-pub struct BadInput(pub String);
-
-impl fmt::Display for BadInput {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for BadInput {}
-
-/// Wraps a message as a [`BadInput`] error.
+/// An error with `message`: the input was wrong (a field, a flag, a file).
 pub fn bad_input(message: impl Into<String>) -> anyhow::Error {
-    anyhow::Error::new(BadInput(message.into()))
+    anyhow::Error::msg(message.into())
 }
 
-/// Exit code for an error: always 2. Exit 1 means "a check failed" or "unsafe", a verdict
-/// a command reaches by running to its end; an error — bad input ([`BadInput`]), an input
-/// file that cannot be read, an output that cannot be written (before the work, or later:
-/// a full disk), or any other failure — is exit 2, with a message that names the path or
-/// the field and the reason.
-pub fn error_exit_code(_error: &anyhow::Error) -> ExitCode {
-    ExitCode::from(2)
-}
+/// The exit code of every error: 2. Exit 1 means "a check failed" or "unsafe", a verdict a
+/// command reaches by running to its end; an error — bad input, an input file that cannot be
+/// read, an output that cannot be written (before the work, or later: a full disk), or any
+/// other failure — is exit 2, with a message that names the path or the field and the reason.
+pub const ERROR_EXIT_CODE: u8 = 2;
