@@ -142,6 +142,8 @@ impl Detector {
 
     fn run(&mut self, frame: &DepthFrame<'_>, method: Method) -> &DetectionResult {
         let (w, h) = (frame.width(), frame.height());
+        // lz-attitude with a roll or pitch that is not finite fits nothing and says why.
+        let invalid_attitude = method == Method::LzAttitude && !self.attitude.is_finite();
         let cfg = &self.config;
         let r = &mut self.result;
         r.method = method;
@@ -186,7 +188,7 @@ impl Detector {
                 let map = RowMap::new(deg.to_radians(), false, w, h, k.cx, k.cy);
                 curve_model(&mut self.stage, frame, map, true, cfg, r)
             }
-            Method::LzAttitude if !self.attitude.is_finite() => Model::None,
+            Method::LzAttitude if invalid_attitude => Model::None,
             Method::LzAttitude => {
                 let map = lz::attitude_map(&self.attitude, frame.intrinsics(), w, h);
                 curve_model(&mut self.stage, frame, map, false, cfg, r)
@@ -242,7 +244,7 @@ impl Detector {
             let radius = 0.5 * (cfg.footprint_m + cfg.footprint_margin_m);
             r.landing_point = self.landing.finish(frame, radius);
         }
-        (r.verdict, r.reason) = if method == Method::LzAttitude && !self.attitude.is_finite() {
+        (r.verdict, r.reason) = if invalid_attitude {
             (Verdict::Unknown, Reason::InvalidAttitude)
         } else {
             judge(r, cfg, counts.valid, classified)
