@@ -67,7 +67,7 @@ fn renderer_choice_parses() {
 #[test]
 fn validation_names_the_field() {
     let c = KinectConfig {
-        fx: 0.0,
+        fx: Some(0.0),
         ..KinectConfig::default()
     };
     assert_eq!(
@@ -119,8 +119,8 @@ fn faulty(f: impl FnOnce(&mut KinectConfig)) -> Kinect {
     let mut c = KinectConfig::ideal();
     c.width = 32;
     c.height = 24;
-    c.fx = 29.0;
-    c.fy = 29.0;
+    c.fx = Some(29.0);
+    c.fy = Some(29.0);
     c.faults.enabled = true;
     c.faults.drop_probability = 0.0;
     c.faults.stale_probability = 0.0;
@@ -195,8 +195,8 @@ fn frames_read_after_skipping_are_bit_identical_to_reading_every_frame() {
         let mut c = KinectConfig {
             width: 64,
             height: 48,
-            fx: 58.0,
-            fy: 58.0,
+            fx: Some(58.0),
+            fy: Some(58.0),
             ..KinectConfig::default()
         };
         c.faults.enabled = true;
@@ -307,8 +307,8 @@ proptest! {
         let c = KinectConfig {
             width: 24,
             height: 16,
-            fx: 22.0,
-            fy: 22.0,
+            fx: Some(22.0),
+            fy: Some(22.0),
             ..KinectConfig::default()
         };
         let mut k = cpu(&cluttered(), &c, seed);

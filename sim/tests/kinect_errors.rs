@@ -13,6 +13,8 @@ fn small(mut cfg: KinectConfig) -> KinectConfig {
     // Keep fx = 580 (it sets the disparity lattice); a small window of the image.
     cfg.width = 40;
     cfg.height = 30;
+    cfg.fx = Some(580.0);
+    cfg.fy = Some(580.0);
     cfg
 }
 
@@ -20,7 +22,7 @@ fn small(mut cfg: KinectConfig) -> KinectConfig {
 fn noise_spread_matches_sigma_z_and_values_sit_on_the_disparity_lattice() {
     let cfg = small(KinectConfig::default());
     let scene = Scene::default();
-    let fb = cfg.fx * cfg.baseline_m;
+    let fb = cfg.intrinsics().fx * cfg.baseline_m;
     for z in [1.0, 2.0, 3.0, 4.0] {
         let mut k = cpu(&scene, &cfg, 11);
         let n_px = (cfg.width * cfg.height) as usize;
@@ -76,7 +78,7 @@ fn check_shadow_with(choice: RendererChoice, method: ShadowMethod) {
     let kk = cfg.intrinsics();
     let w = cfg.width as usize;
     let (z1, z2) = (1.0, 2.0);
-    let expected = cfg.fx * cfg.baseline_m * (1.0 / z1 - 1.0 / z2);
+    let expected = cfg.intrinsics().fx * cfg.baseline_m * (1.0 / z1 - 1.0 / z2);
     let edge = kk.cx; // world y = 0
     for v in [40usize, 240, 440] {
         let row = &d[v * w..(v + 1) * w];
@@ -156,8 +158,8 @@ fn sunlit_fraction(irradiance: f64) -> f64 {
     let cfg = KinectConfig {
         width: 160,
         height: 120,
-        fx: 145.0,
-        fy: 145.0,
+        fx: Some(145.0),
+        fy: Some(145.0),
         ..KinectConfig::default()
     };
     let mut k = cpu(&scene, &cfg, 9);

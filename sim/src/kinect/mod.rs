@@ -25,8 +25,7 @@
 //! let mut cfg = KinectConfig::ideal();
 //! cfg.width = 64;
 //! cfg.height = 48;
-//! cfg.fx = 58.0;
-//! cfg.fy = 58.0;
+//! // fx = fy = 580 px × 64 / 640 = 58 px: the Kinect's field of view at 64 × 48.
 //! let mut k = Kinect::new(&scene, &cfg, RendererChoice::Cpu, 1).unwrap();
 //! k.capture(DVec3::new(0.0, 0.0, 2.05), DQuat::IDENTITY, 0.0);
 //! let f = k.poll(0.0).unwrap();
