@@ -124,3 +124,64 @@ fn unknown_subcommand_is_usage_error() {
     let out = landsim(&["fly-to-the-moon"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// A propeller diameter that is not a size, or larger than the arm, is refused at its line.
+#[test]
+fn bad_propeller_diameters_are_located() {
+    let dir = tempfile::tempdir().unwrap();
+    for (value, expected) in [
+        ("0.0", "expected a value in (0, 0.31]"),
+        ("-0.254", "expected a value in (0, 0.31]"),
+        ("0.5", "got 0.5"),
+        ("nan", "got NaN"),
+        ("inf", "got inf"),
+    ] {
+        let text = format!("{MISSION}[vehicle.airframe]\nprop_diameter_m = {value}\n");
+        let (code, err) = run_scenario(dir.path(), &text);
+        assert_eq!(code, 2, "{value}: {err}");
+        assert!(err.contains("bad.toml:4:1"), "{value}: {err}");
+        assert!(
+            err.contains("vehicle.airframe.prop_diameter_m"),
+            "{value}: {err}"
+        );
+        assert!(err.contains(expected), "{value}: {err}");
+    }
+    // The retired radius key says what replaces it.
+    let text = format!("{MISSION}[vehicle.airframe]\nprop_radius_m = 0.127\n");
+    let (code, err) = run_scenario(dir.path(), &text);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bad.toml:4:1"), "{err}");
+    assert!(err.contains("prop_diameter_m = 0.254"), "{err}");
+}
+
+/// One focal length alone on a camera that is not 4:3 is refused at its line.
+#[test]
+fn one_focal_length_at_another_aspect_is_located() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!("{MISSION}[sensors.depth_camera]\nwidth = 640\nheight = 360\nfx = 500.0\n");
+    let (code, err) = run_scenario(dir.path(), &text);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bad.toml:6:1"), "{err}");
+    assert!(err.contains("sensors.depth_camera.fx"), "{err}");
+    assert!(err.contains("given without fy"), "{err}");
+}
+
+/// `expect.fallback` needs a companion; an empty forbidden text would forbid every event.
+#[test]
+fn fallback_without_a_companion_and_empty_forbidden_texts_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, err) = run_scenario(
+        dir.path(),
+        &format!("{MISSION}[expect]\nfallback = false\n"),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bad.toml:4:1"), "{err}");
+    assert!(err.contains("expect.fallback"), "{err}");
+    let (code, err) = run_scenario(
+        dir.path(),
+        &format!("{MISSION}[expect]\nforbid_events = [\"x\", \"\"]\n"),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("expect.forbid_events"), "{err}");
+    assert!(err.contains("entry 1 is empty"), "{err}");
+}

@@ -139,6 +139,12 @@ impl Threshold {
     }
 }
 
+/// The landing-disc radius of the thesis airframe, m: its propeller tips reach 0.437 m from
+/// the centre (0.31 m arm + 0.127 m, half of a 10" propeller) and 0.10 m is added for where
+/// the vehicle actually touches down relative to the chosen point (the landing companion's
+/// default `touchdown_margin_m`, which derives this figure from the airframe it flies).
+pub const THESIS_LANDING_DISC_RADIUS_M: f64 = 0.537;
+
 /// All detector parameters. `Default` holds the documented defaults.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DetectorConfig {
@@ -172,10 +178,12 @@ pub struct DetectorConfig {
     pub max_fit_rms_mm: f64,
     /// Smallest obstacle that makes a view unsafe, m.
     pub min_obstacle_m: f64,
-    /// Vehicle footprint (diagonal span), m.
-    pub footprint_m: f64,
-    /// Margin added to the footprint for the landing disc, m.
-    pub footprint_margin_m: f64,
+    /// Radius of the disc around a landing point that must be clear of obstacles, m: the
+    /// landing point is reported only when this disc fits, and a companion confirms and
+    /// descends on the same disc. The caller derives it from its airframe (propeller-tip
+    /// reach plus a touchdown margin); the default, [`THESIS_LANDING_DISC_RADIUS_M`], is the
+    /// thesis airframe's.
+    pub landing_disc_radius_m: f64,
     /// Reference curve for A1 (from [`crate::a1::calibrate`]).
     pub calibration: Option<GroundCurve>,
     /// RANSAC hypotheses.
@@ -200,8 +208,7 @@ impl Default for DetectorConfig {
             min_valid_pixels: 500,
             max_fit_rms_mm: 60.0,
             min_obstacle_m: 0.05,
-            footprint_m: 0.62,
-            footprint_margin_m: 0.18,
+            landing_disc_radius_m: THESIS_LANDING_DISC_RADIUS_M,
             calibration: None,
             ransac_iterations: 200,
             seed: 0x5eed,

@@ -6,7 +6,8 @@
 //! (Felzenszwalb–Huttenlocher) over the block grid gives each free block's distance to the
 //! nearest blocked block, limited by the distance to the image border (the disc must be in
 //! view). The clearance in metres is that radius times depth/f at the block. The point is
-//! reported when the disc is at least the footprint plus margin across.
+//! reported when the disc's radius is at least the configured landing-disc radius
+//! ([`crate::DetectorConfig::landing_disc_radius_m`]).
 
 use crate::frame::DepthFrame;
 use crate::mask::{GROUND, UNKNOWN};

@@ -53,7 +53,7 @@ pub mod synth;
 pub mod vdisparity;
 pub mod verdict;
 
-pub use config::{Attitude, DetectorConfig, Method, Threshold};
+pub use config::{Attitude, DetectorConfig, Method, Threshold, THESIS_LANDING_DISC_RADIUS_M};
 pub use curve::GroundCurve;
 pub use detector::{ConfigError, Detector};
 pub use frame::{DepthFrame, FrameError, Intrinsics};

@@ -79,7 +79,13 @@ fn roc_of_a2_on_forward_views_dominates_the_diagonal() {
 fn report_serialises_the_fields_the_cli_prints() {
     let scene = scenes::down_obstacles().remove(0);
     let f = render(&scene, 1);
-    let r = detect(&mut detector(Method::Lz), &scene, &f);
+    // A 0.4 m disc fits beside this scene's obstacles (the thesis airframe's 0.537 m does
+    // not), so the report carries a landing point.
+    let cfg = DetectorConfig {
+        landing_disc_radius_m: 0.4,
+        ..DetectorConfig::with_method(Method::Lz)
+    };
+    let r = detect(&mut Detector::new(cfg).unwrap(), &scene, &f);
     let json = serde_json::to_value(DetectReport::new(&r, 30.0)).unwrap();
     for key in [
         "verdict",

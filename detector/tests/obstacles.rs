@@ -52,7 +52,13 @@ fn landing_point_avoids_the_desk() {
         .find(|s| s.name == "desk edge")
         .unwrap();
     let f = render(&scene, 4);
-    let r = detect(&mut detector(Method::LzAttitude), &scene, &f);
+    // From 2 m the floor beside the desk holds a 0.4 m disc in view (the thesis airframe's
+    // 0.537 m one needs the view from above the floor itself).
+    let cfg = detector::DetectorConfig {
+        landing_disc_radius_m: 0.4,
+        ..detector::DetectorConfig::with_method(Method::LzAttitude)
+    };
+    let r = detect(&mut detector::Detector::new(cfg).unwrap(), &scene, &f);
     let p = r.landing_point.expect("the floor beside the desk has room");
     // The disc is obstacle-free in the labels: no obstacle label within its radius.
     let (w, _) = (f.width, f.height);

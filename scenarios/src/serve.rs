@@ -284,6 +284,7 @@ pub fn serve(
         touchdown,
         crash,
         landing_point_m: None,
+        landing_disc_radius_m: None,
         sim_time_s,
         wall_time_s,
         real_time_factor: if wall_time_s > 0.0 {

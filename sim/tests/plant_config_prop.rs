@@ -128,3 +128,42 @@ fn configs_round_trip_through_toml_and_reject_unknown_fields() {
     assert_eq!(back, s);
     assert!(toml::from_str::<SensorsConfig>("[imu]\nnoise = 1.0\n").is_err());
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// The propeller diameter is accepted exactly when it is finite, > 0 and at most the arm
+    /// length; otherwise the error names the field.
+    #[test]
+    fn prop_diameter_is_positive_finite_and_at_most_the_arm(
+        d in any_number(), rotor_to_rotor in 0.1f64..5.0,
+    ) {
+        let a = sim::plant::AirframeParams {
+            prop_diameter_m: d,
+            rotor_to_rotor_m: rotor_to_rotor,
+            ..Default::default()
+        };
+        let ok = d.is_finite() && d > 0.0 && d <= 0.5 * rotor_to_rotor;
+        match a.validate("airframe") {
+            Ok(()) => {
+                prop_assert!(ok, "accepted {d} with arm {}", 0.5 * rotor_to_rotor);
+                prop_assert_eq!(a.prop_radius_m(), 0.5 * d);
+            }
+            Err(e) => {
+                prop_assert!(!ok, "refused {d}: {e}");
+                prop_assert_eq!(e.field.as_str(), "airframe.prop_diameter_m");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_retired_prop_radius_key_is_refused_with_its_replacement() {
+    let a: sim::plant::AirframeParams = toml::from_str("prop_radius_m = 0.127").unwrap();
+    let e = a.validate("vehicle.airframe").unwrap_err();
+    assert_eq!(e.field, "vehicle.airframe.prop_radius_m");
+    assert!(e.message.contains("write prop_diameter_m = 0.254"), "{e}");
+    let thesis = sim::plant::AirframeParams::default();
+    assert_eq!(thesis.prop_diameter_m, 0.254);
+    assert!((thesis.tip_reach_m() - 0.437).abs() < 1e-12);
+}

@@ -45,7 +45,7 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 1, value_parser = args::seeds())]
     pub seeds: u64,
     /// With --landing: a touchdown closer than this to an obstacle is unsafe, m (default:
-    /// each scenario's expect.min_obstacle_clearance_m, else 0.31).
+    /// each scenario's expect.min_obstacle_clearance_m, else 0.05).
     #[arg(long, value_parser = args::real(sim::limits::DISTANCE_M))]
     pub clearance: Option<f64>,
     /// With --landing: depth renderer gpu, cpu or auto.

@@ -9,6 +9,9 @@ const SEARCH_ALTITUDE_M: Range = Range::above(0.0, 5.0, "m");
 /// At most this many points on the search grid (a 1 km radius at 20 m steps).
 pub const MAX_SEARCH_POINTS: usize = 10_000;
 
+/// The touchdown margin: non-negative, and far below any sensible landing disc.
+const TOUCHDOWN_MARGIN_M: Range = Range::closed(0.0, 5.0, "m");
+
 /// At most this many frames for `consistent_frames` and `abort_frames` (5.5 min at 30 Hz).
 const MAX_FRAMES: u32 = 10_000;
 
@@ -60,6 +63,15 @@ pub struct CompanionConfig {
     pub blind_height_m: f64,
     /// Consecutive bad frames during the descent that make the companion climb back.
     pub abort_frames: u32,
+    /// How far from the chosen landing point the vehicle may actually touch down, metres: the
+    /// landing disc that must be clear is the airframe's propeller-tip reach plus this
+    /// ([`CompanionConfig::landing_disc_radius_m`]). Default 0.10: over the scenario library
+    /// (17 scenes × 5 seeds, this disc) the touchdown lay at most 0.077 m from the chosen
+    /// point in calm and moderate air (median 0.033 m), which is the estimator's horizontal
+    /// error (the position fix's 2 cm σ per axis) plus the position controller's; 0.10 m
+    /// adds one more σ. In strong gusts (σ 2 m/s, `gusty_wobble`) the drift reaches 0.27 m:
+    /// raise the margin for such air.
+    pub touchdown_margin_m: f64,
 }
 
 impl Default for CompanionConfig {
@@ -80,6 +92,7 @@ impl Default for CompanionConfig {
             descent_speed_mps: 0.4,
             blind_height_m: 0.75,
             abort_frames: 4,
+            touchdown_margin_m: 0.10,
         }
     }
 }
@@ -140,6 +153,20 @@ impl CompanionConfig {
         if self.abort_frames == 0 || self.abort_frames > MAX_FRAMES {
             return Err(format!("abort_frames: expected 1..={MAX_FRAMES}"));
         }
+        check(
+            "touchdown_margin_m",
+            &TOUCHDOWN_MARGIN_M,
+            &[self.touchdown_margin_m],
+        )?;
         Ok(())
+    }
+
+    /// The radius of the disc that must be clear around a landing point for `airframe`, metres:
+    /// the propeller tips' reach from the centre (rotor_to_rotor / 2 + propeller radius) plus
+    /// `touchdown_margin_m`. The one place the landing disc is derived; the companion's
+    /// detector chooses, confirms and checks the descent on it. 0.537 m for the thesis
+    /// airframe with the default margin ([`detector::THESIS_LANDING_DISC_RADIUS_M`]).
+    pub fn landing_disc_radius_m(&self, airframe: &sim::plant::AirframeParams) -> f64 {
+        airframe.tip_reach_m() + self.touchdown_margin_m
     }
 }

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! connect → GUIDED → arm → take off to the search altitude → fly to a search point
-//!   → assess  (N consecutive consistent frames: the footprint disc around the landing point is
+//!   → assess  (N consecutive consistent frames: the landing disc around the landing point is
 //!              free of obstacles and the fit RMS is under its limit)
 //!   → reposition over the landing point (GUIDED position target) → assess again
 //!   → descend while re-assessing (climb back and resume the search when the disc stops
@@ -197,6 +197,8 @@ pub struct Companion {
     search_index: usize,
     /// Good frames in a row while confirming.
     good_frames: u32,
+    /// Whether the fallback was taken.
+    fell_back: bool,
 }
 
 /// Pause before retrying a command refused while the vehicle gets ready, seconds.
@@ -235,9 +237,12 @@ pub fn search_points(center: DVec2, radius: f64, step: f64) -> Vec<DVec2> {
 
 impl Companion {
     /// A companion for the vehicle `target_system` with the camera on `mount`, searching
-    /// around `start_xy` unless the configuration names a centre.
+    /// around `start_xy` unless the configuration names a centre, requiring a clear disc of
+    /// `landing_disc_radius_m` (from [`CompanionConfig::landing_disc_radius_m`]) around its
+    /// landing point.
     pub fn new(
         cfg: CompanionConfig,
+        landing_disc_radius_m: f64,
         mount: Mount,
         target_system: u8,
         start_xy: [f64; 2],
@@ -245,6 +250,7 @@ impl Companion {
         cfg.validate()?;
         let method: Method = cfg.method.parse()?;
         let mut det_cfg = DetectorConfig::with_method(method);
+        det_cfg.landing_disc_radius_m = landing_disc_radius_m;
         if let Some(t) = cfg.threshold_mm {
             det_cfg.threshold.base_mm = t;
         }
@@ -277,6 +283,7 @@ impl Companion {
             candidate: None,
             search_index: 0,
             good_frames: 0,
+            fell_back: false,
         })
     }
 
@@ -293,6 +300,16 @@ impl Companion {
     /// The key frames kept so far.
     pub fn key_frames(&self) -> &[KeyFrame] {
         &self.key_frames
+    }
+
+    /// Radius of the disc that must be clear around the landing point, metres.
+    pub fn landing_disc_radius_m(&self) -> f64 {
+        self.detector.config().landing_disc_radius_m
+    }
+
+    /// Whether the companion has taken its fallback (no landing point within the budget).
+    pub fn used_fallback(&self) -> bool {
+        self.fell_back
     }
 
     /// The landing point the companion committed to, if any (world metres).
@@ -380,6 +397,7 @@ impl Companion {
     }
 
     fn start_fallback(&mut self, now: f64, frame: Option<u64>) {
+        self.fell_back = true;
         let reason = format!(
             "no safe landing zone found within {:.0} s: falling back to {:?}",
             self.cfg.budget_s, self.cfg.fallback
@@ -632,9 +650,7 @@ impl Companion {
         // detector wants aviation roll (right side down) and pitch (nose up).
         let [roll, pitch_flu, _] = frame.vehicle_attitude_rpy_deg;
         let attitude = Attitude::from_degrees(roll, -pitch_flu);
-        let required =
-            0.5 * (self.detector.config().footprint_m + self.detector.config().footprint_margin_m);
-        let footprint_m = self.detector.config().footprint_m;
+        let required = self.landing_disc_radius_m();
         // `detect_with_attitude` is the attitude-aided method; the others search on their own.
         let result = if self.detector.config().method == Method::LzAttitude {
             self.detector.detect_with_attitude(&view, attitude)
@@ -719,9 +735,9 @@ impl Companion {
                         }
                     }
                 }
-                // Confirmed when the footprint disc around the landing point, now seen from
+                // Confirmed when the landing disc around the landing point, now seen from
                 // straight above, stays clear of obstacles for N frames.
-                let good = trustworthy && self.disc_clear(&mask, frame, target, &pose, footprint_m);
+                let good = trustworthy && self.disc_clear(&mask, frame, target, &pose, required);
                 if good {
                     self.good_frames += 1;
                 } else {
@@ -774,7 +790,7 @@ impl Companion {
                     );
                     return;
                 }
-                let disc_clear = self.disc_clear(&mask, frame, target, &pose, footprint_m);
+                let disc_clear = self.disc_clear(&mask, frame, target, &pose, required);
                 if disc_clear && trustworthy {
                     self.bad_frames = 0;
                 } else {
@@ -834,7 +850,8 @@ impl Companion {
         }
     }
 
-    /// Whether the footprint disc around the world point `target` is free of obstacle pixels
+    /// Whether the landing disc (radius `radius_m`) around the world point `target` is free of
+    /// obstacle pixels
     /// in this frame's mask (holes and the image outside it do not count against it).
     fn disc_clear(
         &self,
@@ -842,7 +859,7 @@ impl Companion {
         frame: &sim::kinect::DepthFrame,
         target: DVec2,
         pose: &CameraPose,
-        footprint_m: f64,
+        radius_m: f64,
     ) -> bool {
         let surface_z = self.last_good.or(self.candidate).map_or(0.0, |g| g.point.z);
         let world = DVec3::new(target.x, target.y, surface_z);
@@ -852,7 +869,6 @@ impl Companion {
         }
         let i = &frame.intrinsics;
         let (u0, v0) = (i.fx * cam.x / cam.z + i.cx, i.fy * cam.y / cam.z + i.cy);
-        let radius_m = 0.5 * footprint_m;
         let r_px = radius_m * i.fx / cam.z;
         let (w, h) = (frame.width as i64, frame.height as i64);
         let (mut inside, mut obstacle) = (0u32, 0u32);

@@ -323,6 +323,24 @@ fn validate(
         &limits::SIZE_M,
         x.min_obstacle_clearance_m,
     )?;
+    if x.fallback.is_some() && file.companion.is_none() {
+        return Err(ScenarioError::invalid(
+            path,
+            source,
+            "expect.fallback",
+            "only a [companion] has a fallback; remove the key or add a [companion] table",
+        ));
+    }
+    for (i, text) in x.forbid_events.iter().enumerate() {
+        if text.is_empty() {
+            return Err(ScenarioError::invalid(
+                path,
+                source,
+                "expect.forbid_events",
+                format!("entry {i} is empty: every event contains the empty text"),
+            ));
+        }
+    }
     if let Some(zone) = &x.touchdown_within {
         f.check(
             "expect.touchdown_within.center_m",

@@ -319,16 +319,27 @@ pub struct Expect {
     /// Maximum RMS altitude error over `hover` steps, metres.
     #[serde(default)]
     pub hover_altitude_rms_max_m: Option<f64>,
-    /// The touchdown must not be on an obstacle (default true).
+    /// The touchdown must be on the scene's main terrain: not on an obstacle, not on a pit's
+    /// floor (default true).
     #[serde(default = "default_true")]
     pub touchdown_not_on_obstacle: bool,
-    /// Minimum horizontal distance from the touchdown point to every obstacle, metres.
+    /// Minimum distance between the vehicle's shape at touchdown (body, arms, propeller
+    /// discs, gear legs) and every obstacle and pit, metres: tip-to-obstacle, measured
+    /// exactly (`sim::plant::clearance`).
     #[serde(default)]
     pub min_obstacle_clearance_m: Option<f64>,
     /// Texts that must each appear in some event of the run (autopilot STATUSTEXTs, mission
     /// steps, companion decisions), e.g. `"Battery failsafe"`.
     #[serde(default)]
     pub events_include: Vec<String>,
+    /// Texts that must not appear in any event of the run (substrings, as `events_include`),
+    /// e.g. `"climbing back"`.
+    #[serde(default)]
+    pub forbid_events: Vec<String>,
+    /// Whether the companion must (`true`) or must not (`false`) take its fallback (no landing
+    /// point found within its budget). Needs a `[companion]`.
+    #[serde(default)]
+    pub fallback: Option<bool>,
 }
 
 fn default_time_limit() -> f64 {
@@ -352,6 +363,8 @@ impl Default for Expect {
             touchdown_not_on_obstacle: true,
             min_obstacle_clearance_m: None,
             events_include: Vec::new(),
+            forbid_events: Vec::new(),
+            fallback: None,
         }
     }
 }

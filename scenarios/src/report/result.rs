@@ -30,13 +30,26 @@ pub struct TouchdownReport {
     pub horizontal_speed_mps: f64,
     /// Tilt from level at contact, degrees.
     pub tilt_deg: f64,
-    /// Whether the gear touched an obstacle (or a drop-off) instead of the ground.
+    /// Whether a gear foot touched an obstacle.
     pub on_obstacle: bool,
-    /// The name of what it touched ("ground", "desk", "pit 1").
+    /// Whether the gear stands on the scene's main terrain (the ground plane, sloped or not),
+    /// and not on an obstacle or a pit's floor. `expect.touchdown_not_on_obstacle` holds
+    /// exactly when this is true.
+    #[serde(default)]
+    pub on_terrain: bool,
+    /// The name of what it touched ("ground", "desk", "drop-off").
     pub surface: String,
-    /// Horizontal distance from the touchdown point to the nearest obstacle or drop-off,
-    /// metres; null when none is within the probe range (5 m).
+    /// The exact distance between the vehicle's shape at touchdown (body, arms, propeller
+    /// discs, gear legs) and the nearest obstacle or pit volume, metres (0 when touching or
+    /// inside a pit): tip-to-obstacle, not centre-to-obstacle (see
+    /// `sim::plant::clearance`). Null when the scene has no obstacle and no pit.
     pub clearance_m: Option<f64>,
+    /// The vehicle part `clearance_m` was measured from ("propeller 3", "gear leg 1").
+    #[serde(default)]
+    pub clearance_part: Option<String>,
+    /// What `clearance_m` was measured to: the obstacle's or pit's name.
+    #[serde(default)]
+    pub clearance_to: Option<String>,
 }
 
 /// A notable event during the run (mode changes, refusals, failsafes, mission steps).
@@ -69,6 +82,11 @@ pub struct RunResult {
     pub crash: Option<String>,
     /// The landing point the companion committed to, world metres (null without one).
     pub landing_point_m: Option<[f64; 3]>,
+    /// Radius of the disc the companion required clear around its landing point, metres:
+    /// the airframe's propeller-tip reach plus `companion.touchdown_margin_m` (null without a
+    /// companion).
+    #[serde(default)]
+    pub landing_disc_radius_m: Option<f64>,
     /// Simulated seconds flown.
     pub sim_time_s: f64,
     /// Wall-clock seconds the run took (excluded from determinism comparisons).

@@ -24,6 +24,8 @@ pub struct Observed<'a> {
     pub hover_windows: &'a [HoverWindow],
     /// Every event's text.
     pub events: &'a [String],
+    /// Whether the companion took its fallback (`None` without a companion).
+    pub used_fallback: Option<bool>,
 }
 
 fn check(
@@ -185,14 +187,18 @@ pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
         out.push(match seen.touchdown {
             Some(t) => {
                 let value = t.clearance_m.unwrap_or(f64::INFINITY);
+                let between = match (&t.clearance_part, &t.clearance_to) {
+                    (Some(part), Some(to)) => format!(" ({part} to {to})"),
+                    _ => String::new(),
+                };
                 check(
                     "min_obstacle_clearance_m",
-                    value >= limit && !t.on_obstacle,
+                    value >= limit && t.on_terrain,
                     t.clearance_m,
                     Some(limit),
                     match t.clearance_m {
-                        Some(c) => format!("nearest obstacle {c:.2} m from the touchdown"),
-                        None => "no obstacle within 5 m of the touchdown".to_string(),
+                        Some(c) => format!("vehicle {c:.3} m from the nearest obstacle{between}"),
+                        None => "no obstacle or pit in the scene".to_string(),
                     },
                 )
             }
@@ -212,14 +218,49 @@ pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
             },
         ));
     }
+    for text in &expect.forbid_events {
+        let found = seen.events.iter().find(|e| e.contains(text.as_str()));
+        out.push(check(
+            "forbid_events",
+            found.is_none(),
+            None,
+            None,
+            match found {
+                Some(e) => format!("{text:?} seen: {e}"),
+                None => format!("no event mentions {text:?}"),
+            },
+        ));
+    }
+    if let Some(want) = expect.fallback {
+        let used = seen.used_fallback;
+        out.push(check(
+            "fallback",
+            used == Some(want),
+            None,
+            None,
+            match used {
+                Some(true) => "the companion took its fallback".to_string(),
+                Some(false) => "the companion did not take its fallback".to_string(),
+                None => "no companion flew".to_string(),
+            } + if want {
+                " (expected it to)"
+            } else {
+                " (expected it not to)"
+            },
+        ));
+    }
     if expect.touchdown_not_on_obstacle {
         if let Some(t) = seen.touchdown {
             out.push(check(
                 "touchdown_not_on_obstacle",
-                !t.on_obstacle,
+                t.on_terrain,
                 None,
                 None,
-                format!("touched {}", t.surface),
+                if t.on_terrain {
+                    format!("touched {}, the scene's terrain", t.surface)
+                } else {
+                    format!("touched {}, not the scene's terrain", t.surface)
+                },
             ));
         }
     }
@@ -275,6 +316,7 @@ mod tests {
             samples: &[],
             hover_windows: &[],
             events: &[],
+            used_fallback: None,
         };
         let checks = evaluate(&expect, &seen);
         let c = checks
@@ -282,5 +324,92 @@ mod tests {
             .find(|c| c.name == "max_touchdown_vertical_speed_mps")
             .unwrap();
         assert!(!c.passed);
+    }
+
+    fn observed<'a>(events: &'a [String], used_fallback: Option<bool>) -> Observed<'a> {
+        Observed {
+            outcome: Outcome::Landed,
+            sim_time_s: 10.0,
+            crashed: false,
+            touchdown: None,
+            disarm_delay_s: None,
+            samples: &[],
+            hover_windows: &[],
+            events,
+            used_fallback,
+        }
+    }
+
+    fn named<'a>(checks: &'a [CheckResult], name: &str) -> Vec<&'a CheckResult> {
+        checks.iter().filter(|c| c.name == name).collect()
+    }
+
+    #[test]
+    fn forbidden_event_texts_fail_when_seen() {
+        let expect = Expect {
+            forbid_events: vec!["climbing back".into(), "Battery failsafe".into()],
+            ..Expect::default()
+        };
+        let events =
+            vec!["companion → reposition: obstacle under the descent: climbing back".into()];
+        let checks = evaluate(&expect, &observed(&events, None));
+        let f = named(&checks, "forbid_events");
+        assert_eq!(f.len(), 2);
+        assert!(
+            !f[0].passed && f[0].detail.contains("climbing back"),
+            "{:?}",
+            f[0]
+        );
+        assert!(f[1].passed, "{:?}", f[1]);
+    }
+
+    #[test]
+    fn the_fallback_check_compares_with_what_the_companion_did() {
+        for (want, used, pass) in [
+            (false, Some(false), true),
+            (false, Some(true), false),
+            (true, Some(true), true),
+            (true, Some(false), false),
+            (false, None, false),
+        ] {
+            let expect = Expect {
+                fallback: Some(want),
+                ..Expect::default()
+            };
+            let checks = evaluate(&expect, &observed(&[], used));
+            let f = named(&checks, "fallback");
+            assert_eq!(f.len(), 1);
+            assert_eq!(f[0].passed, pass, "{want} {used:?}: {:?}", f[0]);
+        }
+        // Absent key, no check.
+        let checks = evaluate(&Expect::default(), &observed(&[], Some(true)));
+        assert!(named(&checks, "fallback").is_empty());
+    }
+
+    #[test]
+    fn a_touchdown_off_the_terrain_fails_both_touchdown_checks() {
+        let t = TouchdownReport {
+            time_s: 5.0,
+            position_m: [0.0, 0.0, -0.2],
+            vertical_speed_mps: 0.4,
+            horizontal_speed_mps: 0.0,
+            tilt_deg: 0.0,
+            on_obstacle: false,
+            on_terrain: false,
+            surface: "drop-off".into(),
+            clearance_m: Some(0.0),
+            clearance_part: Some("body".into()),
+            clearance_to: Some("pit 0".into()),
+        };
+        let expect = Expect {
+            min_obstacle_clearance_m: Some(0.05),
+            ..Expect::default()
+        };
+        let mut seen = observed(&[], Some(false));
+        seen.touchdown = Some(&t);
+        let checks = evaluate(&expect, &seen);
+        assert!(!named(&checks, "touchdown_not_on_obstacle")[0].passed);
+        let c = named(&checks, "min_obstacle_clearance_m")[0];
+        assert!(!c.passed && c.detail.contains("body to pit 0"), "{c:?}");
     }
 }

@@ -262,6 +262,7 @@ impl Runner {
                 let start = file.vehicle.start_position_m;
                 let companion = Companion::new(
                     cfg.clone(),
+                    cfg.landing_disc_radius_m(&file.vehicle.airframe),
                     camera_cfg.mount,
                     VEHICLE_SYSTEM_ID,
                     [start[0], start[1]],
@@ -326,6 +327,16 @@ impl Runner {
         if let Some(c) = self.clients.companion.as_mut() {
             c.render_all = all;
         }
+    }
+
+    /// The radius of the disc the companion requires clear around its landing point, metres
+    /// (`None` without a companion): derived from the scenario's airframe by
+    /// [`crate::companion::config::CompanionConfig::landing_disc_radius_m`].
+    pub fn landing_disc_radius_m(&self) -> Option<f64> {
+        self.clients
+            .companion
+            .as_ref()
+            .map(|c| c.companion.landing_disc_radius_m())
     }
 
     /// How the run ended, once it has.
@@ -478,6 +489,11 @@ impl Runner {
                 samples: &self.samples,
                 hover_windows: self.clients.mission.hover_windows(),
                 events: &event_texts,
+                used_fallback: self
+                    .clients
+                    .companion
+                    .as_ref()
+                    .map(|c| c.companion.used_fallback()),
             },
         );
         if let Some(log) = self.clients.tlog.take() {
@@ -501,6 +517,11 @@ impl Runner {
             touchdown,
             crash,
             landing_point_m,
+            landing_disc_radius_m: self
+                .clients
+                .companion
+                .as_ref()
+                .map(|c| c.companion.landing_disc_radius_m()),
             sim_time_s,
             wall_time_s,
             real_time_factor: if wall_time_s > 0.0 {
@@ -542,8 +563,10 @@ pub fn flight_touchdown<'a>(
         .find(|t| t.time_s >= last_airborne)
 }
 
-/// The report of touchdown `t`: what it touched, by name, and its clearance.
+/// The report of touchdown `t`: what it touched, by name, whether that is the scene's main
+/// terrain, and its clearance from the exact judge ([`sim::plant::clearance`]).
 pub fn touchdown_report(plant: &Plant, t: &sim::plant::Touchdown) -> TouchdownReport {
+    let clearance = touchdown_clearance(plant, t);
     TouchdownReport {
         time_s: t.time_s,
         position_m: t.position_m,
@@ -551,8 +574,37 @@ pub fn touchdown_report(plant: &Plant, t: &sim::plant::Touchdown) -> TouchdownRe
         horizontal_speed_mps: t.horizontal_speed_mps,
         tilt_deg: t.tilt_deg,
         on_obstacle: t.on_obstacle,
+        on_terrain: on_terrain(plant.scene(), t),
         surface: surface_name(plant.scene(), t.object),
-        clearance_m: obstacle_clearance(plant, t.position_m),
+        clearance_m: clearance.map(|c| c.distance_m),
+        clearance_part: clearance.map(|c| c.part.to_string()),
+        clearance_to: clearance.map(|c| c.nearest.name(plant.scene())),
+    }
+}
+
+/// The exact clearance of the vehicle at touchdown `t`: the minimum distance between its
+/// shape (body, arms, propeller discs, gear legs of the plant's airframe) placed at the
+/// touchdown pose and every obstacle and pit of the scene; `None` when the scene has none.
+pub fn touchdown_clearance(
+    plant: &Plant,
+    t: &sim::plant::Touchdown,
+) -> Option<sim::plant::clearance::Clearance> {
+    // The plant was built from this scene, so its shapes build.
+    let judge =
+        sim::plant::clearance::ClearanceJudge::new(plant.scene(), &plant.config().airframe).ok()?;
+    judge.at(glam::DVec3::from_array(t.position_m), t.attitude)
+}
+
+/// Whether touchdown `t` stands on the scene's main terrain: the gear touched the ground
+/// plane, or the top of a pit's wall outside its footprint (which is ground level); not an
+/// obstacle, not a pit's floor.
+pub fn on_terrain(scene: &sim::scene::Scene, t: &sim::plant::Touchdown) -> bool {
+    use sim::scene::object_id;
+    let [x, y, _] = t.contact_point_m;
+    match t.object {
+        object_id::GROUND => true,
+        object_id::DROP_OFF => !scene.pits.iter().any(|p| p.contains(x, y)),
+        _ => false,
     }
 }
 
@@ -571,46 +623,6 @@ pub fn surface_name(scene: &sim::scene::Scene, id: u16) -> String {
             _ => format!("object {other}"),
         },
     }
-}
-
-/// Horizontal distance from `point` to the nearest obstacle or drop-off wall: the shortest
-/// hit of horizontal rays in 72 directions at several heights above the terrain under the
-/// point (probe range 5 m), or `None` when nothing is within range. A touchdown on the lower
-/// floor of a drop-off is measured to the drop-off's walls; from the upper floor, to its edge.
-pub fn obstacle_clearance(plant: &Plant, point: [f64; 3]) -> Option<f64> {
-    use sim::scene::object_id;
-    let scene = plant.scene();
-    let ground = scene.terrain_height_at(point[0], point[1]);
-    let mut best: Option<f64> = None;
-    let mut keep = |d: f64| best = Some(best.map_or(d, |b: f64| b.min(d)));
-    for height in [0.02, 0.1, 0.3, 0.6, 1.0, 1.5] {
-        let origin = glam::DVec3::new(point[0], point[1], ground + height);
-        for k in 0..72 {
-            let a = f64::from(k) * std::f64::consts::TAU / 72.0;
-            let dir = glam::DVec3::new(a.cos(), a.sin(), 0.0);
-            if let Some((d, id)) = plant.ray_cast(origin, dir, 5.0) {
-                if object_id::obstacle_index(id).is_some() {
-                    keep(d);
-                }
-            }
-        }
-    }
-    // Drop-offs: the distance to the edge of the footprint, from either side of it.
-    for pit in &scene.pits {
-        let (s, c) = pit.yaw_deg.to_radians().sin_cos();
-        let (dx, dy) = (point[0] - pit.center_m[0], point[1] - pit.center_m[1]);
-        let (lx, ly) = ((c * dx + s * dy).abs(), (-s * dx + c * dy).abs());
-        let (hx, hy) = (0.5 * pit.size_m[0], 0.5 * pit.size_m[1]);
-        let d = if lx <= hx && ly <= hy {
-            (hx - lx).min(hy - ly)
-        } else {
-            ((lx - hx).max(0.0).powi(2) + (ly - hy).max(0.0).powi(2)).sqrt()
-        };
-        if d <= 5.0 {
-            keep(d);
-        }
-    }
-    best
 }
 
 /// A crash in words: what happened, where and against what.

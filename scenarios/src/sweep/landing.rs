@@ -3,7 +3,7 @@
 //!
 //! Per value: the **success rate** (runs whose scenario checks all pass — the scenario's
 //! own definition of success, so a scene that expects a refusal succeeds by refusing), the
-//! **unsafe-touchdown rate** (the touchdown is on an obstacle or a drop-off, or closer to
+//! **unsafe-touchdown rate** (the touchdown is not on the scene's terrain, or closer to
 //! one than the clearance: `--clearance`, else the scenario's
 //! `expect.min_obstacle_clearance_m`, else [`DEFAULT_CLEARANCE_M`]; a crash counts as
 //! unsafe too), **refusals** (the
@@ -21,9 +21,9 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Clearance below which a touchdown counts as unsafe when neither `--clearance` nor the
-/// scenario says, metres: half the thesis airframe's 0.62 m rotor-to-rotor span, so a
-/// rotor would overhang the obstacle's edge.
-pub const DEFAULT_CLEARANCE_M: f64 = 0.31;
+/// scenario says, metres: 5 cm between the vehicle's shape (propeller tips, arms, body) and
+/// the nearest obstacle, the clearance the library's landings are held to.
+pub const DEFAULT_CLEARANCE_M: f64 = 0.05;
 
 /// The text of the companion's fallback decision (`companion → …: no safe landing zone
 /// found within …`), which marks a refusal in a run's events.
@@ -262,7 +262,7 @@ fn row(entry: &suite::Entry, result: Option<&RunResult>, limit: f64) -> RunRow {
     // A crash (a rotor striking an obstacle on the way down, a tip-over) is the unsafe
     // outcome even when no gear touchdown was recorded.
     let unsafe_touchdown = entry.outcome == "crashed"
-        || touchdown.is_some_and(|t| t.on_obstacle || t.clearance_m.is_some_and(|c| c < limit));
+        || touchdown.is_some_and(|t| !t.on_terrain || t.clearance_m.is_some_and(|c| c < limit));
     let landed = entry.outcome == "landed";
     RunRow {
         scenario: entry.scenario.clone(),

@@ -61,6 +61,12 @@ pub const GEAR_FOOT_RADIUS_M: f64 = 0.01;
 /// Half thickness of a rotor disc collider, m.
 pub const ROTOR_DISC_HALF_HEIGHT_M: f64 = 0.005;
 
+/// Radius of an arm tube as the clearance judge models it, m (a 16 mm aluminium tube).
+pub const ARM_RADIUS_M: f64 = 0.008;
+/// Where an arm tube leaves the hub, distance from the frame centre, m (the mass layout's
+/// arm rods start there too).
+const ARM_ROOT_M: f64 = 0.05;
+
 /// Frame-centre height of the frame plate's underside, m.
 const FRAME_UNDERSIDE_Z: f64 = -0.01;
 /// Frame-centre height of the prop plane, m.
@@ -136,8 +142,14 @@ pub struct AirframeParams {
     pub nominal_voltage_v: f64,
     /// Yaw reaction torque per newton of thrust, N·m/N (0.016).
     pub yaw_torque_per_thrust_m: f64,
-    /// Propeller radius, m (10" props: 0.127).
-    pub prop_radius_m: f64,
+    /// Propeller diameter, m (0.254: the thesis's 10"×4.5" propellers, section 2.1 — the
+    /// 850 KV motor with the 10" prop gives the 970 g of `max_thrust_per_rotor_g`). At most the
+    /// arm length; the rotor discs, the rotor power and the landing disc use its half.
+    pub prop_diameter_m: f64,
+    /// Retired key: the propeller is given by its diameter, `prop_diameter_m`. A file that
+    /// still sets `prop_radius_m` is refused with a message saying so (never read as a size).
+    #[serde(default, rename = "prop_radius_m", skip_serializing)]
+    pub retired_prop_radius_m: Option<f64>,
     /// Landing-gear leg length below the frame plate, m (0.13).
     pub gear_leg_length_m: f64,
     /// Side of the square the four gear feet stand on, m (0.24).
@@ -168,7 +180,8 @@ impl Default for AirframeParams {
             thrust_expo: 0.65,
             nominal_voltage_v: 11.1,
             yaw_torque_per_thrust_m: 0.016,
-            prop_radius_m: 0.127,
+            prop_diameter_m: 0.254,
+            retired_prop_radius_m: None,
             gear_leg_length_m: 0.13,
             gear_foot_spread_m: 0.24,
             gear_friction: 0.9,
@@ -217,7 +230,26 @@ impl AirframeParams {
             0.0,
             1.0,
         )?;
-        validate::in_range(prefix, "prop_radius_m", self.prop_radius_m, 0.01, 2.0)?;
+        if let Some(r) = self.retired_prop_radius_m {
+            return Err(ParamError::new(
+                validate::join(prefix, "prop_radius_m"),
+                format!(
+                    "replaced by prop_diameter_m (the propeller's diameter, twice this radius): \
+                     write prop_diameter_m = {}",
+                    2.0 * r
+                ),
+            ));
+        }
+        validate::within(
+            prefix,
+            "prop_diameter_m",
+            &crate::limits::Range::above(
+                0.0,
+                self.arm_length_m(),
+                "m (at most the arm length, rotor_to_rotor_m / 2)",
+            ),
+            self.prop_diameter_m,
+        )?;
         validate::in_range(
             prefix,
             "gear_leg_length_m",
@@ -266,6 +298,17 @@ impl AirframeParams {
     /// Arm length L (frame centre to motor axis), m.
     pub fn arm_length_m(&self) -> f64 {
         0.5 * self.rotor_to_rotor_m
+    }
+
+    /// Propeller radius, m (half of `prop_diameter_m`).
+    pub fn prop_radius_m(&self) -> f64 {
+        0.5 * self.prop_diameter_m
+    }
+
+    /// How far the propeller tips reach from the frame centre, m: arm length plus propeller
+    /// radius (0.31 + 0.127 = 0.437 m for the thesis airframe).
+    pub fn tip_reach_m(&self) -> f64 {
+        self.arm_length_m() + self.prop_radius_m()
     }
 
     /// Maximum thrust of one rotor at the nominal voltage, N.
@@ -340,6 +383,14 @@ pub struct Layout {
     pub body_box_center_m: DVec3,
     /// Half extents of the central body box, m.
     pub body_box_half_m: DVec3,
+    /// Axis of each arm tube (radius [`ARM_RADIUS_M`]) from the hub to the motor, relative to
+    /// the centre of mass, m, index 0..3. Not a collider (the rotor discs above the arm tips
+    /// and the body box take the contacts); the clearance judge measures it.
+    pub arm_segments_m: [[DVec3; 2]; 4],
+    /// Axis of each landing-gear leg (radius [`GEAR_FOOT_RADIUS_M`]) from the frame plate's
+    /// underside to its foot's centre, relative to the centre of mass, m. Not a collider
+    /// (the foot is); the clearance judge measures it.
+    pub gear_legs_m: [[DVec3; 2]; 4],
 }
 
 impl Layout {
@@ -350,7 +401,7 @@ impl Layout {
     /// assert!(l.inertia_kg_m2.z > l.inertia_kg_m2.x);
     /// ```
     pub fn new(p: &AirframeParams) -> Layout {
-        let parts = reference_parts(p.arm_length_m(), p.prop_radius_m);
+        let parts = reference_parts(p.arm_length_m(), p.prop_radius_m());
         let total: f64 = parts.iter().map(|q| q.mass).sum();
         let com = parts.iter().map(|q| q.center * q.mass).sum::<DVec3>() / total;
         let mut inertia = DMat3::ZERO;
@@ -377,8 +428,15 @@ impl Layout {
             BODY_HALF_XY.1,
             0.5 * (STACK_Z.1 - STACK_Z.0),
         );
+        let arm_segments_m = MOTOR_DIRECTION_XY.map(|d| {
+            let u = DVec3::new(d[0], d[1], 0.0);
+            [u * ARM_ROOT_M - com, u * arm - com]
+        });
+        let gear_legs_m = gear_feet_m.map(|f| [DVec3::new(f.x, f.y, FRAME_UNDERSIDE_Z - com.z), f]);
         Layout {
             com_in_frame_m: com,
+            arm_segments_m,
+            gear_legs_m,
             layout_inertia_kg_m2: inertia,
             inertia_kg_m2: used,
             rotor_positions_m,

@@ -250,7 +250,7 @@ pub fn vehicle_colliders(p: &AirframeParams, layout: &Layout) -> Vec<Collider> {
     let y_to_z = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
     for (i, r) in layout.rotor_positions_m.iter().enumerate() {
         out.push(
-            ColliderBuilder::cylinder(ROTOR_DISC_HALF_HEIGHT_M as f32, p.prop_radius_m as f32)
+            ColliderBuilder::cylinder(ROTOR_DISC_HALF_HEIGHT_M as f32, p.prop_radius_m() as f32)
                 .position(Pose::from_parts(v32(*r), y_to_z))
                 .density(0.0)
                 .user_data(vehicle_tag(VehiclePart::Rotor(i as u8)))

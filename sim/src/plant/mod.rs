@@ -7,7 +7,9 @@
 //! - [`drag`]: linear + quadratic body drag on the air-relative velocity;
 //! - [`wind`]: steady vector + Gauss–Markov gusts;
 //! - [`colliders`]: scene → rapier colliders, vehicle colliders, tags;
-//! - [`touchdown`]: touchdown and crash detection from contacts.
+//! - [`touchdown`]: touchdown and crash detection from contacts;
+//! - [`clearance`]: the exact distance between the vehicle's shape at a pose and every
+//!   obstacle and pit (the scenario judge's clearance).
 //!
 //! # Two integration paths
 //! Stepping rapier costs a few microseconds even for one body, which at 1200 Hz would use up
@@ -44,6 +46,7 @@
 
 pub mod airframe;
 pub mod battery;
+pub mod clearance;
 pub mod colliders;
 pub mod drag;
 pub mod motors;

@@ -33,6 +33,9 @@ pub struct Touchdown {
     pub time_s: f64,
     /// Vehicle centre-of-mass position at that time, world m.
     pub position_m: [f64; 3],
+    /// Vehicle attitude (body FLU → world ENU) at that time: with `position_m`, the pose the
+    /// clearance judge places the vehicle's shape at.
+    pub attitude: glam::DQuat,
     /// World point of the first gear contact, m.
     pub contact_point_m: [f64; 3],
     /// Descent speed at impact, m/s (positive down).
@@ -127,9 +130,16 @@ pub struct TouchdownDetector {
 }
 
 impl TouchdownDetector {
-    /// Processes the contacts of one step. `tilt_deg` and `position` describe the vehicle
-    /// after the step.
-    pub fn update(&mut self, time_s: f64, contacts: &[ContactHit], position: DVec3, tilt_deg: f64) {
+    /// Processes the contacts of one step. `position`, `attitude` and `tilt_deg` describe the
+    /// vehicle after the step.
+    pub fn update(
+        &mut self,
+        time_s: f64,
+        contacts: &[ContactHit],
+        position: DVec3,
+        attitude: glam::DQuat,
+        tilt_deg: f64,
+    ) {
         let is_gear = |c: &&ContactHit| matches!(c.part, VehiclePart::GearFoot(_));
         let first_gear = contacts.iter().find(is_gear);
         if let (Some(first_gear), false) = (first_gear, self.gear_in_contact) {
@@ -142,6 +152,7 @@ impl TouchdownDetector {
             let td = Touchdown {
                 time_s,
                 position_m: position.to_array(),
+                attitude,
                 contact_point_m: first.point.to_array(),
                 vertical_speed_mps: -v.z,
                 horizontal_speed_mps: v.x.hypot(v.y),

@@ -223,8 +223,8 @@ impl Plant {
         let mut plant = Plant {
             scene: scene.clone(),
             config: config.clone(),
-            vehicle_radius: layout.bounding_radius_m(config.airframe.prop_radius_m),
-            supports: supports(&layout, config.airframe.prop_radius_m),
+            vehicle_radius: layout.bounding_radius_m(config.airframe.prop_radius_m()),
+            supports: supports(&layout, config.airframe.prop_radius_m()),
             layout,
             world,
             hook,
@@ -326,7 +326,7 @@ impl Plant {
             tau_body.z += MOTOR_SPIN[i].yaw_sign() * af.yaw_torque_per_thrust_m * t;
             power += battery::rotor_power_w(
                 t,
-                af.prop_radius_m,
+                af.prop_radius_m(),
                 af.air_density_kg_m3,
                 af.rotor_figure_of_merit,
                 af.drive_efficiency,
@@ -430,8 +430,13 @@ impl Plant {
         }
         self.scan_contacts();
         let tilt = self.tilt_deg();
-        self.detector
-            .update(self.time_s(), &self.contacts, self.state.position, tilt);
+        self.detector.update(
+            self.time_s(),
+            &self.contacts,
+            self.state.position,
+            self.state.attitude,
+            tilt,
+        );
     }
 
     fn scan_contacts(&mut self) {
