@@ -297,6 +297,8 @@ pub fn serve(
         landsim_version: env!("CARGO_PKG_VERSION").to_string(),
         max_wall_lag_s: Some(max_lag_s),
         links: Some(session.transports.stats()),
+        autopilot: crate::report::SHIM_AUTOPILOT.to_string(),
+        firmware: None,
     };
     Ok(ServeOutput { result, samples })
 }

@@ -9,7 +9,7 @@ use crate::runner::trajectory::{TrajectorySample, CSV_HEADER};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub use result::{CheckResult, Event, RunResult, TouchdownReport};
+pub use result::{CheckResult, Event, FirmwareStats, RunResult, TouchdownReport, SHIM_AUTOPILOT};
 
 /// Errors writing a run's outputs; each names the file.
 #[derive(Debug, thiserror::Error)]

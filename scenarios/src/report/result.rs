@@ -92,6 +92,45 @@ pub struct RunResult {
     /// its receive budget, and refused (see `autopilot_shim::transport::budget`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub links: Option<Vec<autopilot_shim::transport::LinkStats>>,
+    /// Which autopilot flew: `shim` (landsim's `autopilot_shim`), `ardupilot-json`
+    /// (ArduPilot SITL through its JSON backend) or `px4` (PX4 SITL through its simulator
+    /// MAVLink API).
+    #[serde(default = "shim_name")]
+    pub autopilot: String,
+    /// Real firmware only: what crossed the lockstep interface and what was refused.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub firmware: Option<FirmwareStats>,
+}
+
+fn shim_name() -> String {
+    SHIM_AUTOPILOT.to_string()
+}
+
+/// `autopilot` of a run flown by landsim's own `autopilot_shim`.
+pub const SHIM_AUTOPILOT: &str = "shim";
+
+/// The lockstep interface to real firmware, counted (`result.json` `firmware`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FirmwareStats {
+    /// The firmware's address (where its packets came from), once it was heard.
+    pub peer: Option<String>,
+    /// Packets (ArduPilot servo datagrams, PX4 MAVLink frames) received.
+    pub packets_received: u64,
+    /// Lockstep frames that advanced the world.
+    pub frames_stepped: u64,
+    /// Servo packets with the frame count already stepped: answered again, not stepped.
+    pub repeated_frames: u64,
+    /// Frame counts skipped over in gaps (the frames ArduPilot sent that never arrived).
+    pub skipped_frames: u64,
+    /// Times the frame count went backwards (the firmware restarted).
+    pub resets: u64,
+    /// Packets ignored: wrong size, wrong magic, not MAVLink, a zero frame rate.
+    pub ignored_packets: u64,
+    /// Motor commands outside their range (PWM outside 800–2200 µs, a control outside
+    /// [−1, 1]) or not finite: clamped (non-finite → 0) and counted.
+    pub out_of_range_commands: u64,
+    /// The longest wall-clock wait for the firmware's next packet once it had connected, s.
+    pub max_wait_s: f64,
 }
 
 impl RunResult {

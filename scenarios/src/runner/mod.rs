@@ -34,7 +34,7 @@ use sim::plant::Plant;
 use std::path::PathBuf;
 use trajectory::{TrajectorySample, SAMPLE_HZ};
 
-pub use vehicle::{VehicleSim, CONTROL_HZ, PHYSICS_HZ};
+pub use vehicle::{VehicleSim, World, CONTROL_HZ, PHYSICS_HZ};
 
 /// Physics steps per trajectory sample.
 const STEPS_PER_SAMPLE: u64 = (PHYSICS_HZ / SAMPLE_HZ) as u64;
@@ -514,6 +514,8 @@ impl Runner {
             landsim_version: env!("CARGO_PKG_VERSION").to_string(),
             max_wall_lag_s: None,
             links: None,
+            autopilot: crate::report::SHIM_AUTOPILOT.to_string(),
+            firmware: None,
         };
         Ok(RunOutput {
             result,

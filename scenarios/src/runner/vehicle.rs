@@ -17,10 +17,69 @@ pub const CONTROL_HZ: u32 = 400;
 /// Physics steps per control loop.
 pub const STEPS_PER_CONTROL: u64 = (PHYSICS_HZ / CONTROL_HZ) as u64;
 
-/// Plant + sensors + autopilot.
-pub struct VehicleSim {
+/// The world the autopilot flies in: the plant and its flight sensors, built from a scenario.
+/// Whatever autopilot is plugged in — [`VehicleSim`]'s `autopilot_shim`, or real firmware
+/// through [`crate::backend`] — steps this one pair: sample the sensors, hand them to the
+/// autopilot, step the plant with the motor commands it returns.
+pub struct World {
     plant: Plant,
     sensors: SensorSuite,
+}
+
+impl std::fmt::Debug for World {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("World")
+            .field("tick", &self.plant.tick())
+            .finish_non_exhaustive()
+    }
+}
+
+impl World {
+    /// The plant and sensors of `scenario`, every noise stream derived from `seed`.
+    pub fn new(scenario: &Scenario, seed: u64) -> Result<World, RunError> {
+        let file = &scenario.file;
+        let plant = Plant::new(&file.world.scene(), &plant_config(file), seed)
+            .map_err(|e| RunError::Plant(e.to_string()))?;
+        let sensors = SensorSuite::new(&file.sensors.flight_config(), seed)
+            .map_err(|e| RunError::Sensors(e.to_string()))?;
+        Ok(World { plant, sensors })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// Samples every flight sensor from the plant's present state (the scenario's noise).
+    pub fn sample_sensors(&mut self) -> SensorSample {
+        self.sensors.sample(&self.plant)
+    }
+
+    /// One physics step with the motor commands `actuators` (0..1, motors 1..4).
+    pub fn step(&mut self, actuators: [f64; 4]) {
+        self.plant.step(actuators);
+    }
+
+    /// The trajectory sample of this instant: truth from the plant, with the autopilot's
+    /// `mode`, arming and `target` as the caller knows them.
+    pub fn trajectory_sample(&self, mode: u32, armed: bool, target: [f64; 3]) -> TrajectorySample {
+        let truth = self.plant.truth();
+        TrajectorySample {
+            time_s: self.plant.time_s(),
+            position_m: truth.position_m.to_array(),
+            velocity_mps: truth.velocity_mps.to_array(),
+            attitude_deg: attitude_deg(truth.attitude),
+            mode,
+            armed,
+            battery_v: self.plant.battery().voltage_v,
+            target_m: target,
+        }
+    }
+}
+
+/// Plant + sensors + autopilot.
+pub struct VehicleSim {
+    world: World,
     autopilot: Autopilot,
     actuators: [f64; 4],
 }
@@ -28,7 +87,7 @@ pub struct VehicleSim {
 impl std::fmt::Debug for VehicleSim {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("VehicleSim")
-            .field("tick", &self.plant.tick())
+            .field("tick", &self.world.plant.tick())
             .field("actuators", &self.actuators)
             .finish_non_exhaustive()
     }
@@ -58,17 +117,13 @@ impl VehicleSim {
     /// Builds the vehicle of `scenario` with every noise stream derived from `seed`.
     pub fn new(scenario: &Scenario, seed: u64) -> Result<VehicleSim, RunError> {
         let file = &scenario.file;
-        let plant = Plant::new(&file.world.scene(), &plant_config(file), seed)
-            .map_err(|e| RunError::Plant(e.to_string()))?;
-        let sensors = SensorSuite::new(&file.sensors.flight_config(), seed)
-            .map_err(|e| RunError::Sensors(e.to_string()))?;
+        let world = World::new(scenario, seed)?;
         let mut autopilot = Autopilot::new(scenario.params.clone())
             .map_err(|e| RunError::Autopilot(e.to_string()))?;
         // The airframe has no compass: align the autopilot's heading with the start pose.
         autopilot.set_heading(file.vehicle.start_yaw_deg.to_radians());
         Ok(VehicleSim {
-            plant,
-            sensors,
+            world,
             autopilot,
             actuators: [0.0; 4],
         })
@@ -76,7 +131,7 @@ impl VehicleSim {
 
     /// The plant.
     pub fn plant(&self) -> &Plant {
-        &self.plant
+        &self.world.plant
     }
 
     /// The autopilot.
@@ -86,32 +141,26 @@ impl VehicleSim {
 
     /// Simulated time, seconds.
     pub fn time_s(&self) -> f64 {
-        self.plant.time_s()
+        self.world.plant.time_s()
     }
 
     /// The trajectory sample of this instant: truth from the plant; mode, arming and target
     /// straight from the autopilot, not from the 1 Hz heartbeat, so that timings such as
     /// touchdown-to-disarm are exact.
     pub fn sample(&self) -> TrajectorySample {
-        let truth = self.plant.truth();
         let status = self.autopilot.status();
-        TrajectorySample {
-            time_s: self.plant.time_s(),
-            position_m: truth.position_m.to_array(),
-            velocity_mps: truth.velocity_mps.to_array(),
-            attitude_deg: attitude_deg(truth.attitude),
-            mode: status.mode.custom_mode(),
-            armed: status.armed,
-            battery_v: self.plant.battery().voltage_v,
-            target_m: status
+        self.world.trajectory_sample(
+            status.mode.custom_mode(),
+            status.armed,
+            status
                 .target_position
                 .map_or([f64::NAN; 3], |t| t.to_array()),
-        }
+        )
     }
 
     /// Whether the next [`VehicleSim::step`] runs the control loop.
     pub fn is_control_tick(&self) -> bool {
-        self.plant.tick().is_multiple_of(STEPS_PER_CONTROL)
+        self.world.plant.tick().is_multiple_of(STEPS_PER_CONTROL)
     }
 
     /// Advances one physics step. On control ticks it first calls `clients` with the
@@ -122,11 +171,11 @@ impl VehicleSim {
         clients: impl FnOnce(&mut Autopilot, f64) -> Result<(), E>,
     ) -> Result<(), E> {
         if self.is_control_tick() {
-            clients(&mut self.autopilot, self.plant.time_s())?;
-            let sample = self.sensors.sample(&self.plant);
+            clients(&mut self.autopilot, self.world.plant.time_s())?;
+            let sample = self.world.sample_sensors();
             self.actuators = self.autopilot.update(&to_autopilot_input(&sample));
         }
-        self.plant.step(self.actuators);
+        self.world.step(self.actuators);
         Ok(())
     }
 }
