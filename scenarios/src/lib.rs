@@ -7,6 +7,7 @@
 
 #![warn(missing_docs)]
 
+pub mod backend;
 pub mod companion;
 pub mod dataset;
 pub mod format;

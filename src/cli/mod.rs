@@ -8,6 +8,7 @@ pub mod bench;
 pub mod dataset;
 pub mod detect;
 pub mod eval;
+pub mod firmware;
 pub mod render;
 pub mod run;
 pub mod serve;

@@ -48,6 +48,9 @@ pub struct ServeArgs {
     /// With --signing-key: also accept unsigned and MAVLink 1 input.
     #[arg(long)]
     pub allow_unsigned: bool,
+    /// Real firmware in place of autopilot_shim (--ardupilot-json, --px4).
+    #[command(flatten)]
+    pub firmware: super::firmware::FirmwareArgs,
 }
 
 /// `--home LAT,LON,ALT`, each number in its range (as `[home]` in a scenario).
@@ -68,6 +71,9 @@ fn parse_home(s: &str) -> Result<GeoOrigin, String> {
 
 /// Runs `landsim serve`.
 pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
+    if let Some(firmware) = args.firmware.firmware() {
+        return super::firmware::run(args, firmware);
+    }
     let scenario = format::load_world(&args.scenario).map_err(|e| bad_input(e.to_string()))?;
     let given = if args.mavlink.is_empty() {
         vec!["tcpin:127.0.0.1:5760".to_string()]

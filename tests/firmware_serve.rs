@@ -1,0 +1,182 @@
+//! End to end: `landsim serve --ardupilot-json` and `--px4` against Python scripts that play
+//! the firmware's side byte for byte (`struct` for ArduPilot's servo packets and SIM_JSON's
+//! parser, pymavlink for PX4's simulator messages): handshake, at rest, repeated and skipped
+//! frames, bad packets counted, equal motor commands climbing level, then the peer going
+//! silent — the world waits and the run ends `aborted` after the peer timeout.
+//!
+//! Needs python3 (and pymavlink for PX4; `ci/install-deps.sh` installs it). Every wait is
+//! bounded.
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// The IMU noise of `tests/firmware/world.toml`.
+const ACCEL_NOISE: &str = "0.03";
+const GYRO_NOISE: &str = "0.003";
+
+fn repo(path: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// Kills the server if the test panics half-way.
+struct Server(Option<Child>);
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        if let Some(c) = self.0.as_mut() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+fn wait_bounded(child: &mut Child, limit: Duration, what: &str) -> std::process::ExitStatus {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("wait works") {
+            return status;
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not finish within {} s", limit.as_secs());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Starts `landsim serve` on the firmware test world with `flags`; returns the server and
+/// the port it bound (from "listening 127.0.0.1:PORT for …").
+fn serve(out: &Path, flags: &[&str]) -> (Server, u16) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_landsim"))
+        .arg("serve")
+        .arg(repo("tests/firmware/world.toml"))
+        .args(flags)
+        .args(["--peer-timeout", "1"])
+        .arg("--out")
+        .arg(out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("landsim runs");
+    let stdout = child.stdout.take().expect("piped stdout");
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let server = Server(Some(child));
+    let port = loop {
+        let line = rx
+            .recv_timeout(Duration::from_secs(60))
+            .expect("landsim serve prints its listening address");
+        if let Some(rest) = line.strip_prefix("listening ") {
+            let addr = rest.split_whitespace().next().unwrap();
+            break addr.rsplit(':').next().unwrap().parse::<u16>().unwrap();
+        }
+    };
+    (server, port)
+}
+
+/// Runs the peer script; returns its one-line JSON report.
+fn peer(script: &str, port: u16) -> serde_json::Value {
+    let out = Command::new("python3")
+        .arg(repo(script))
+        .args([&port.to_string(), ACCEL_NOISE, GYRO_NOISE])
+        .stderr(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("python3 runs");
+    let mut out = out;
+    let status = wait_bounded(&mut out, Duration::from_secs(120), script);
+    let output = out.wait_with_output().unwrap();
+    assert!(
+        status.success(),
+        "{script} failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = String::from_utf8_lossy(&output.stdout);
+    serde_json::from_str(text.lines().last().expect("a report line")).expect("JSON report")
+}
+
+/// Waits for the server to end the run by itself (peer timeout) and reads result.json.
+fn finish(mut server: Server, out: &Path) -> (std::process::ExitStatus, serde_json::Value) {
+    let mut child = server.0.take().unwrap();
+    let status = wait_bounded(&mut child, Duration::from_secs(60), "landsim serve");
+    let text = std::fs::read_to_string(out.join("result.json")).expect("result.json written");
+    (status, serde_json::from_str(&text).unwrap())
+}
+
+#[test]
+fn ardupilot_json_backend_against_a_scripted_sitl() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ap");
+    let (server, port) = serve(&out, &["--ardupilot-json", "127.0.0.1:0"]);
+    let seen = peer("tests/python/ardupilot_json_peer.py", port);
+    let (status, result) = finish(server, &out);
+    assert_eq!(result["autopilot"], "ardupilot-json", "{result}");
+    assert_eq!(result["outcome"], "aborted", "{result}");
+    let detail = result["outcome_detail"].as_str().unwrap();
+    assert!(detail.contains("no servo packet"), "{detail}");
+    // The world waited: it ends exactly where the last answer left it.
+    let last = seen["last_timestamp"].as_f64().unwrap();
+    let sim = result["sim_time_s"].as_f64().unwrap();
+    assert!(
+        (sim - last).abs() < 1e-9,
+        "world advanced while waiting: {sim} vs {last}"
+    );
+    let fw = &result["firmware"];
+    assert_eq!(fw["repeated_frames"], 1, "{fw}");
+    assert_eq!(fw["skipped_frames"], 2, "{fw}");
+    assert_eq!(fw["ignored_packets"], 2, "{fw}");
+    assert_eq!(fw["out_of_range_commands"], 1, "{fw}");
+    let frames = seen["frames_sent"].as_u64().unwrap();
+    // Every frame stepped once except the repeat and the two never sent.
+    assert_eq!(fw["frames_stepped"].as_u64().unwrap(), frames - 2, "{fw}");
+    // No crash, no expectations broken: the run passes (exit 0) with its outcome recorded.
+    assert!(status.success(), "{status} {result}");
+    assert!(std::fs::metadata(out.join("trajectory.csv")).unwrap().len() > 100);
+}
+
+fn require_pymavlink() {
+    let probe = Command::new("python3")
+        .args(["-c", "import pymavlink"])
+        .output();
+    match probe {
+        Ok(o) if o.status.success() => {}
+        Ok(o) => panic!(
+            "pymavlink is not installed for python3 (run ci/install-deps.sh): {}",
+            String::from_utf8_lossy(&o.stderr)
+        ),
+        Err(e) => panic!("python3 is required for the PX4 end-to-end test: {e}"),
+    }
+}
+
+#[test]
+fn px4_simulator_api_against_a_scripted_px4() {
+    require_pymavlink();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("px4");
+    let (server, port) = serve(&out, &["--px4", "tcpin:127.0.0.1:0"]);
+    let seen = peer("tests/python/px4_sim_peer.py", port);
+    let (status, result) = finish(server, &out);
+    assert_eq!(result["autopilot"], "px4", "{result}");
+    assert_eq!(result["outcome"], "aborted", "{result}");
+    let detail = result["outcome_detail"].as_str().unwrap();
+    assert!(detail.contains("no HIL_ACTUATOR_CONTROLS"), "{detail}");
+    // The world waited where the last HIL_SENSOR left it.
+    let last = seen["last_time_usec"].as_f64().unwrap() * 1e-6;
+    let sim = result["sim_time_s"].as_f64().unwrap();
+    assert!(
+        (sim - last).abs() < 1e-6,
+        "world advanced while waiting: {sim} vs {last}"
+    );
+    let fw = &result["firmware"];
+    assert!(fw["ignored_packets"].as_u64().unwrap() >= 1, "{fw}");
+    assert_eq!(fw["out_of_range_commands"], 1, "{fw}");
+    assert!(status.success(), "{status} {result}");
+}
