@@ -370,6 +370,29 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
             scenario.file.expect.time_limit_s
         ),
     ));
+    for (interface, name, target, frames, note) in [
+        (
+            scenarios::backend::scripted::Interface::ArduPilotJson,
+            "ArduPilot JSON lockstep, scripted peer",
+            2000.0,
+            3000,
+            "servo packet → one 1/1200 s step → JSON state, UDP loopback, the peer waiting for each answer",
+        ),
+        (
+            scenarios::backend::scripted::Interface::Px4,
+            "PX4 simulator lockstep, scripted peer",
+            1000.0,
+            1000,
+            "HIL_ACTUATOR_CONTROLS → one 1/400 s step → HIL_SENSOR (+ GPS, distance), TCP loopback, the peer waiting for each answer",
+        ),
+    ] {
+        let rate = measure(r, || {
+            Ok(scenarios::backend::scripted::lockstep_frames_per_s(
+                &scenario, interface, frames,
+            )?)
+        })?;
+        figures.push(figure(name, rate, "steps/s", Some(target), true, note));
+    }
     for (ideal, label, target) in [(false, "full error model", 8.0), (true, "ideal", 8.0)] {
         let mut name = String::new();
         let ms = measure(r, || {

@@ -19,6 +19,7 @@ pub mod ardupilot_json;
 pub mod frames;
 pub mod magnetic;
 pub mod px4;
+pub mod scripted;
 pub mod world;
 
 use crate::format::schema::Outcome;
