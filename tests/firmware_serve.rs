@@ -51,9 +51,14 @@ fn wait_bounded(child: &mut Child, limit: Duration, what: &str) -> std::process:
 /// Starts `landsim serve` on the firmware test world with `flags`; returns the server and
 /// the port it bound (from "listening 127.0.0.1:PORT for …").
 fn serve(out: &Path, flags: &[&str]) -> (Server, u16) {
+    serve_scenario("tests/firmware/world.toml", out, flags)
+}
+
+/// As [`serve`], for `scenario`.
+fn serve_scenario(scenario: &str, out: &Path, flags: &[&str]) -> (Server, u16) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_landsim"))
         .arg("serve")
-        .arg(repo("tests/firmware/world.toml"))
+        .arg(repo(scenario))
         .args(flags)
         .args(["--peer-timeout", "1"])
         .arg("--out")
@@ -179,4 +184,53 @@ fn px4_simulator_api_against_a_scripted_px4() {
     assert!(fw["ignored_packets"].as_u64().unwrap() >= 1, "{fw}");
     assert_eq!(fw["out_of_range_commands"], 1, "{fw}");
     assert!(status.success(), "{status} {result}");
+}
+
+#[test]
+fn the_companion_flies_through_the_firmware_port() {
+    require_pymavlink();
+    let free = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let mav_port = free.local_addr().unwrap().port();
+    drop(free);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("companion");
+    let companion = format!("tcpout:127.0.0.1:{mav_port}");
+    let (server, json_port) = serve_scenario(
+        "scenarios/scenes/desk_edge.toml",
+        &out,
+        &[
+            "--ardupilot-json",
+            "127.0.0.1:0",
+            "--companion-mavlink",
+            &companion,
+        ],
+    );
+    let mut script = Command::new("python3")
+        .arg(repo("tests/python/companion_port.py"))
+        .args([json_port.to_string(), mav_port.to_string()])
+        .stderr(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status = wait_bounded(&mut script, Duration::from_secs(60), "companion_port.py");
+    let output = script.wait_with_output().unwrap();
+    assert!(
+        status.success(),
+        "companion_port.py: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let (status, result) = finish(server, &out);
+    assert!(
+        status.code().is_some(),
+        "landsim serve exits by itself: {status}"
+    );
+    let events: Vec<&str> = result["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|e| e["text"].as_str())
+        .collect();
+    let want = format!("companion connected to the firmware at tcpout:127.0.0.1:{mav_port}");
+    assert!(events.iter().any(|e| *e == want), "{events:?}");
+    assert_eq!(result["autopilot"], "ardupilot-json");
 }

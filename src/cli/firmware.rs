@@ -33,6 +33,16 @@ pub struct FirmwareArgs {
     /// sent nothing for this many seconds after it connected, 0.1 to 3600.
     #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = args::real(PEER_TIMEOUT_S))]
     pub peer_timeout: f64,
+    /// With --ardupilot-json: fly the scenario's [companion] and depth camera through the
+    /// firmware's own MAVLink port at this address, e.g. tcpout:127.0.0.1:5762 (ArduPilot
+    /// SITL's SERIAL1); retried until the firmware accepts it.
+    #[arg(long, value_name = "ADDR", requires = "ardupilot_json", value_parser = parse_mavlink_address)]
+    pub companion_mavlink: Option<String>,
+}
+
+/// A MAVLink address as the companion's link takes it (checked, not opened).
+fn parse_mavlink_address(s: &str) -> Result<String, String> {
+    backend::companion::check_address(s).map(|()| s.to_string())
 }
 
 impl FirmwareArgs {
@@ -77,6 +87,7 @@ pub fn run(args: &ServeArgs, firmware: Firmware) -> anyhow::Result<Verdict> {
                 }))
             .unwrap_or_default(),
         peer_timeout: Duration::from_secs_f64(args.firmware.peer_timeout),
+        companion_mavlink: args.firmware.companion_mavlink.clone(),
     };
     let stop = Arc::new(AtomicBool::new(false));
     {

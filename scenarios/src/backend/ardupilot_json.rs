@@ -170,7 +170,7 @@ pub fn state_json(world: &FirmwareWorld) -> String {
         &mut out,
         &frames::wxyz(frames::attitude_ned_frd(truth.attitude)),
     );
-    let _ = write!(out, ",\"rng_1\":{}}}\n", s.rangefinder.unwrap_or(-1.0));
+    let _ = writeln!(out, ",\"rng_1\":{}}}", s.rangefinder.unwrap_or(-1.0));
     out
 }
 

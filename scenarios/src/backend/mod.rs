@@ -16,6 +16,7 @@
 //! wait for the firmware's next packet, which ends the run after a timeout.
 
 pub mod ardupilot_json;
+pub mod companion;
 pub mod frames;
 pub mod magnetic;
 pub mod px4;
@@ -66,6 +67,9 @@ pub struct FirmwareOptions {
     /// How long to wait for the firmware's next packet once it has connected before the run
     /// ends (outcome `aborted`).
     pub peer_timeout: Duration,
+    /// Fly the scenario's `[companion]` (with its depth camera) through the firmware's
+    /// MAVLink port at this address (`tcpout:HOST:PORT`, …); `None`: no companion runs.
+    pub companion_mavlink: Option<String>,
 }
 
 /// Why a firmware session failed.
@@ -85,6 +89,9 @@ pub enum BackendError {
     /// The socket failed while serving.
     #[error("firmware link: {0}")]
     Io(std::io::Error),
+    /// The companion or its camera could not be set up.
+    #[error("companion: {0}")]
+    Companion(String),
 }
 
 /// How a backend's loop ended.
@@ -108,6 +115,14 @@ pub fn serve_firmware(
     let seed = options.seed.unwrap_or(scenario.file.seed);
     let bind = |address: SocketAddr| move |source| BackendError::Bind { address, source };
     let mut world = FirmwareWorld::new(scenario, seed, options.origin, options.duration_s)?;
+    if let Some(address) = &options.companion_mavlink {
+        match companion::CompanionLink::new(scenario, seed, address)? {
+            Some(link) => world.attach_companion(link),
+            None => world.event(format!(
+                "--companion-mavlink {address}: the scenario has no [companion] with a depth camera; none runs"
+            )),
+        }
+    }
     let wall = Instant::now();
     let end = match options.firmware {
         Firmware::ArduPilotJson(address) => {

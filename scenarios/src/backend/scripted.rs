@@ -45,6 +45,7 @@ pub fn lockstep_frames_per_s(
         seed: None,
         origin: GeoOrigin::default(),
         peer_timeout: ANSWER_TIMEOUT,
+        companion_mavlink: None,
     };
     let stop = AtomicBool::new(false);
     let (tx, rx) = std::sync::mpsc::channel();

@@ -65,6 +65,7 @@ pub struct FirmwareWorld {
     duration_ticks: Option<u64>,
     last: SensorSample,
     rangefinder_range_m: (f64, f64),
+    companion: Option<super::companion::CompanionLink>,
     /// What crossed the interface.
     pub stats: FirmwareStats,
 }
@@ -108,8 +109,14 @@ impl FirmwareWorld {
             disarmed_on_ground_since: None,
             last,
             rangefinder_range_m: (rf.min_m, rf.max_m),
+            companion: None,
             stats: FirmwareStats::default(),
         })
+    }
+
+    /// Flies the scenario's companion through `link` (see [`super::companion`]).
+    pub fn attach_companion(&mut self, link: super::companion::CompanionLink) {
+        self.companion = Some(link);
     }
 
     /// The plant (truth).
@@ -151,9 +158,16 @@ impl FirmwareWorld {
             if self.world.plant().tick().is_multiple_of(STEPS_PER_SAMPLE) {
                 self.record();
             }
+            if let Some(c) = self.companion.as_mut() {
+                c.before_step(self.world.plant());
+            }
             self.world.step(motors);
         }
         self.last = self.world.sample_sensors();
+        let now = self.world.plant().time_s();
+        if let Some(c) = self.companion.as_mut() {
+            c.after_frame(now);
+        }
         self.stats.frames_stepped += 1;
         let now = self.time_s();
         let on_ground = self.world.plant().truth().on_ground;
@@ -205,6 +219,12 @@ impl FirmwareWorld {
         if let Some(crash) = plant.crash() {
             return Some((Outcome::Crashed, describe_crash(crash, plant.scene())));
         }
+        if let Some(c) = &self.companion {
+            let touched = flight_touchdown(plant, &self.samples).is_some();
+            if let Some(end) = c.end_condition(touched) {
+                return Some(end);
+            }
+        }
         if let Some(since) = self.disarmed_on_ground_since {
             if self.time_s() - since >= LANDED_DISARMED_S
                 && flight_touchdown(plant, &self.samples).is_some()
@@ -242,6 +262,12 @@ impl FirmwareWorld {
                 .map(|s| s.time_s - t.time_s)
         });
         let sim_time_s = self.time_s();
+        let mut landing_point_m = None;
+        if let Some(c) = self.companion.take() {
+            let (events, point, _frames) = c.finish();
+            self.events.extend(events);
+            landing_point_m = point;
+        }
         self.events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         let texts: Vec<String> = self.events.iter().map(|e| e.text.clone()).collect();
         let checks = checks::evaluate(
@@ -266,7 +292,7 @@ impl FirmwareWorld {
             checks,
             touchdown,
             crash,
-            landing_point_m: None,
+            landing_point_m,
             sim_time_s,
             wall_time_s,
             real_time_factor: if wall_time_s > 0.0 {
