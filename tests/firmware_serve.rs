@@ -234,3 +234,41 @@ fn the_companion_flies_through_the_firmware_port() {
     assert!(events.iter().any(|e| *e == want), "{events:?}");
     assert_eq!(result["autopilot"], "ardupilot-json");
 }
+
+#[test]
+fn an_address_in_use_or_a_wrong_form_is_bad_input() {
+    let taken = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let addr = taken.local_addr().unwrap().to_string();
+    let dir = tempfile::tempdir().unwrap();
+    let run = |flags: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_landsim"))
+            .arg("serve")
+            .arg(repo("tests/firmware/world.toml"))
+            .args(flags)
+            .arg("--out")
+            .arg(dir.path().join("bad"))
+            .output()
+            .expect("landsim runs")
+    };
+    let o = run(&["--ardupilot-json", &addr]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("cannot listen on {addr}")), "{err}");
+    let o = run(&["--px4", "udpin:127.0.0.1:4560"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("tcpin:HOST:PORT"), "{err}");
+    let o = run(&["--ardupilot-json", "127.0.0.1:0", "--peer-timeout", "NaN"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = run(&[
+        "--ardupilot-json",
+        "127.0.0.1:0",
+        "--mavlink",
+        "tcpin:127.0.0.1:0",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "--mavlink is the shim's: refused with firmware"
+    );
+}
