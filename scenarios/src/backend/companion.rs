@@ -40,7 +40,7 @@ pub fn check_address(address: &str) -> Result<(), String> {
 
 /// The companion, its camera and its link to the firmware.
 pub struct CompanionLink {
-    companion: Companion,
+    pub(crate) companion: Companion,
     camera: Kinect,
     address: String,
     connection: Option<mavlink::Connection<MavMessage>>,
@@ -79,6 +79,7 @@ impl CompanionLink {
         let start = file.vehicle.start_position_m;
         let companion = Companion::new(
             cfg.clone(),
+            cfg.landing_disc_radius_m(&file.vehicle.airframe),
             camera_cfg.mount,
             VEHICLE_SYSTEM_ID,
             [start[0], start[1]],

@@ -263,6 +263,11 @@ impl FirmwareWorld {
         });
         let sim_time_s = self.time_s();
         let mut landing_point_m = None;
+        let used_fallback = self.companion.as_ref().map(|c| c.companion.used_fallback());
+        let landing_disc_radius_m = self
+            .companion
+            .as_ref()
+            .map(|c| c.companion.landing_disc_radius_m());
         if let Some(c) = self.companion.take() {
             let (events, point, _frames) = c.finish();
             self.events.extend(events);
@@ -281,6 +286,7 @@ impl FirmwareWorld {
                 samples: &self.samples,
                 hover_windows: &[],
                 events: &texts,
+                used_fallback,
             },
         );
         let result = RunResult {
@@ -308,6 +314,7 @@ impl FirmwareWorld {
             links: None,
             autopilot: autopilot.to_string(),
             firmware: Some(self.stats),
+            landing_disc_radius_m,
         };
         ServeOutput {
             result,
