@@ -59,7 +59,8 @@ fn the_library_lands_safely_on_three_seeds() {
     assert_eq!(output.status.code(), Some(0), "{stdout}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let entries = summary.as_array().unwrap();
+    assert_eq!(summary["format"], "landsim-suite-summary");
+    let entries = summary["runs"].as_array().unwrap();
     assert_eq!(entries.len(), names.len() * SEEDS);
     let mut runs = BTreeSet::new();
     for e in entries {
@@ -70,7 +71,7 @@ fn the_library_lands_safely_on_three_seeds() {
             e["scenario"].as_str().unwrap().to_string(),
             e["seed"].as_u64().unwrap(),
         ));
-        let artifacts = Path::new(e["artifacts"].as_str().unwrap());
+        let artifacts = out.join(e["artifacts"].as_str().unwrap());
         for f in ["result.json", "trajectory.csv", "flight.png", "topdown.png"] {
             assert!(
                 artifacts.join(f).is_file(),
@@ -87,4 +88,5 @@ fn the_library_lands_safely_on_three_seeds() {
     let xml = std::fs::read_to_string(&junit).unwrap();
     assert!(xml.contains("<testsuite"), "{xml}");
     assert_eq!(xml.matches("<testcase").count(), names.len() * SEEDS);
+    assert!(xml.contains("classname=\"desk_edge\""), "{xml}");
 }

@@ -1,10 +1,23 @@
 //! Running a folder of scenarios × seeds as one suite: discovery, deterministic sharding,
 //! parallel runs with failure isolation, and the artifacts of each run.
+//!
+//! Each run writes into its own folder `OUT/FILE-seedN`, named after the scenario *file*
+//! (unique within a suite's folder, unlike the scenario's `name`), and writes its
+//! `result.json` last: a folder with a `result.json` is complete.
+//!
+//! The submodules turn the entries into what CI reads: [`summary`] (`summary.json`, its
+//! format and version, shards and merging), [`junit`] (JUnit XML) and [`baseline`]
+//! (comparison with an earlier summary, and the Markdown table of a CI job summary).
+
+pub mod baseline;
+pub mod junit;
+pub mod summary;
 
 use crate::companion::KeyFrame;
 use crate::format;
-use crate::report::{self, RunResult};
+use crate::report::{self, CheckResult, RunResult};
 use crate::runner::{self, RunOptions};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// One run of the suite: a scenario file with one seed.
@@ -16,11 +29,19 @@ pub struct Job {
     pub seed_index: u64,
 }
 
-/// What one job produced.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// What one job produced: one element of `summary.json`'s `runs`. Fields added by later
+/// versions are ignored when an older reader deserialises it, and fields missing from an
+/// older file take their defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Entry {
     /// Scenario name (file stem when it could not be loaded).
     pub scenario: String,
+    /// The scenario file's stem: unique within a suite, the run folder's name stem.
+    #[serde(default)]
+    pub file: String,
+    /// The seed index (0 for the scenario's own seed, 1 for the next, …).
+    #[serde(default)]
+    pub seed_index: u64,
     /// The seed used (None when the file could not be loaded).
     pub seed: Option<u64>,
     /// Whether every check passed.
@@ -33,19 +54,44 @@ pub struct Entry {
     pub clearance_m: Option<f64>,
     /// Touchdown vertical speed, m/s.
     pub vertical_speed_mps: Option<f64>,
+    /// Simulated time of the touchdown when the run landed, seconds.
+    #[serde(default)]
+    pub time_to_land_s: Option<f64>,
+    /// The companion's decisions (`companion → …` events); None without a result.
+    #[serde(default)]
+    pub decisions: Option<u64>,
     /// Simulated seconds.
     pub sim_time_s: f64,
     /// Wall seconds.
     pub wall_time_s: f64,
     /// Why it failed, when it did: failed check names, the load error or the panic message.
     pub failure: Option<String>,
-    /// The artifacts folder.
+    /// Every check of the run, as in its `result.json` (empty when it did not run).
+    #[serde(default)]
+    pub checks: Vec<CheckResult>,
+    /// The artifacts folder, relative to the suite's output folder (`desk_edge-seed1`).
     pub artifacts: PathBuf,
     /// When the run's outputs could not be written: the path and the reason. Not in
     /// `summary.json` (it is in `failure`); the CLI turns it into exit 2, since an output
     /// error is an error, not a failed check.
     #[serde(skip)]
     pub output_error: Option<String>,
+}
+
+impl Entry {
+    /// Whether the harness itself failed (the file did not load, the run errored or
+    /// panicked) rather than a check: `outcome` is `error`.
+    pub fn is_error(&self) -> bool {
+        self.outcome == ERROR_OUTCOME
+    }
+}
+
+/// The `outcome` of a run the harness could not carry out.
+pub const ERROR_OUTCOME: &str = "error";
+
+/// The run folder's name: the scenario file's stem and the seed.
+pub fn run_dir_name(file: &str, seed: u64) -> String {
+    format!("{file}-seed{seed}")
 }
 
 /// Scenario files (`*.toml`) directly in `dir`, sorted by name.
@@ -113,26 +159,130 @@ pub fn shard(jobs: Vec<Job>, index: usize, count: usize) -> Vec<Job> {
         .collect()
 }
 
-fn stem(path: &Path) -> String {
+/// Most shards a suite may be split into.
+pub const MAX_SHARDS: usize = 100_000;
+
+/// Parses `I/N` (1 ≤ I ≤ N ≤ [`MAX_SHARDS`]).
+pub fn parse_shard(text: &str) -> Result<summary::Shard, String> {
+    let parse = || -> Option<summary::Shard> {
+        let (i, n) = text.split_once('/')?;
+        let (index, count) = (i.trim().parse().ok()?, n.trim().parse().ok()?);
+        ((1..=MAX_SHARDS).contains(&count) && (1..=count).contains(&index))
+            .then_some(summary::Shard { index, count })
+    };
+    parse().ok_or_else(|| {
+        format!("--shard {text}: expected I/N with 1 <= I <= N <= {MAX_SHARDS}, or auto")
+    })
+}
+
+/// The variables `--shard auto` reads, in the order it tries them.
+pub const SHARD_ENV_HELP: &str = "LANDSIM_SHARD=I/N (e.g. from a GitHub Actions matrix), \
+JOB_COMPLETION_INDEX (0-based, Kubernetes Indexed Job) with LANDSIM_SHARD_COUNT, or \
+SLURM_ARRAY_TASK_ID with SLURM_ARRAY_TASK_COUNT (and SLURM_ARRAY_TASK_MIN, default 0)";
+
+/// The shard of `--shard auto`, from the environment of the common runners (`var` looks a
+/// variable up): `LANDSIM_SHARD=I/N` set explicitly (a GitHub Actions matrix), a Kubernetes
+/// Indexed Job's 0-based `JOB_COMPLETION_INDEX` with `LANDSIM_SHARD_COUNT` (the Job's
+/// `completions`, which Kubernetes does not expose), or a Slurm array's
+/// `SLURM_ARRAY_TASK_ID` − `SLURM_ARRAY_TASK_MIN` (default 0) out of `SLURM_ARRAY_TASK_COUNT`.
+pub fn shard_from_env(var: impl Fn(&str) -> Option<String>) -> Result<summary::Shard, String> {
+    let num = |name: &str| -> Result<Option<usize>, String> {
+        var(name)
+            .map(|v| {
+                v.trim()
+                    .parse::<usize>()
+                    .map_err(|_| format!("--shard auto: {name}={v} is not a whole number ≥ 0"))
+            })
+            .transpose()
+    };
+    let checked = |index: usize, count: usize, from: &str| {
+        parse_shard(&format!("{index}/{count}"))
+            .map_err(|_| format!("--shard auto: {from} gives shard {index}/{count}, outside 1..=N"))
+    };
+    if let Some(text) = var("LANDSIM_SHARD") {
+        return parse_shard(&text).map_err(|e| format!("--shard auto: LANDSIM_SHARD: {e}"));
+    }
+    if let Some(i) = num("JOB_COMPLETION_INDEX")? {
+        let n = num("LANDSIM_SHARD_COUNT")?.ok_or(
+            "--shard auto: JOB_COMPLETION_INDEX is set but LANDSIM_SHARD_COUNT (the Job's completions) is not",
+        )?;
+        return checked(i + 1, n, "JOB_COMPLETION_INDEX");
+    }
+    if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+        let n = num("SLURM_ARRAY_TASK_COUNT")?
+            .ok_or("--shard auto: SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not")?;
+        let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+        let i = id
+            .checked_sub(min)
+            .ok_or("--shard auto: SLURM_ARRAY_TASK_ID is below SLURM_ARRAY_TASK_MIN")?;
+        return checked(i + 1, n, "SLURM_ARRAY_TASK_ID");
+    }
+    Err(format!(
+        "--shard auto: none of the shard variables is set ({SHARD_ENV_HELP})"
+    ))
+}
+
+/// The largest artifact file [`copy_run`] copies: 256 MiB.
+pub const ARTIFACT_FILE_LIMIT: landsim_files::Limit =
+    landsim_files::Limit::new(256 * landsim_files::MIB, "a run artifact");
+
+/// Copies the files of a run folder `from` into `to` (created), each atomically and
+/// `result.json` last, so the copy is complete once it holds a `result.json`. A missing
+/// `from` (a run that never wrote a folder) copies nothing.
+pub fn copy_run(from: &Path, to: &Path) -> Result<(), String> {
+    let entries = match std::fs::read_dir(from) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(format!("{}: {e}", from.display())),
+    };
+    std::fs::create_dir_all(to).map_err(|e| format!("{}: {e}", to.display()))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort_by_key(|p| (p.file_name().is_some_and(|n| n == "result.json"), p.clone()));
+    for f in files {
+        let bytes =
+            landsim_files::read_limited(&f, ARTIFACT_FILE_LIMIT).map_err(|e| e.to_string())?;
+        let Some(name) = f.file_name() else { continue };
+        landsim_files::write_atomic(&to.join(name), &bytes).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// A scenario file's stem (`scenario` when it has none).
+pub fn stem(path: &Path) -> String {
     path.file_stem().map_or_else(
         || "scenario".to_string(),
         |s| s.to_string_lossy().into_owned(),
     )
 }
 
-fn failed_entry(name: String, seed: Option<u64>, artifacts: PathBuf, why: String) -> Entry {
+/// What identifies a run in a suite: the scenario file stem, the seed index and the folder.
+struct RunId<'a> {
+    file: &'a str,
+    seed_index: u64,
+    dir: PathBuf,
+}
+
+fn failed_entry(name: String, id: &RunId<'_>, seed: Option<u64>, why: String) -> Entry {
     Entry {
         scenario: name,
+        file: id.file.to_string(),
+        seed_index: id.seed_index,
         seed,
         passed: false,
-        outcome: "error".to_string(),
+        outcome: ERROR_OUTCOME.to_string(),
         touchdown_m: None,
         clearance_m: None,
         vertical_speed_mps: None,
+        time_to_land_s: None,
+        decisions: None,
         sim_time_s: 0.0,
         wall_time_s: 0.0,
         failure: Some(why),
-        artifacts,
+        checks: Vec::new(),
+        artifacts: id.dir.clone(),
         output_error: None,
     }
 }
@@ -144,14 +294,22 @@ pub fn run_job(job: &Job, out: &Path, renderer: sim::kinect::RendererChoice) -> 
     let scenario = match format::load(&job.scenario) {
         Ok(s) => s,
         Err(e) => {
-            return failed_entry(name.clone(), None, out.join(&name), e.to_string());
+            let id = RunId {
+                file: &name,
+                seed_index: job.seed_index,
+                dir: PathBuf::from(&name),
+            };
+            tracing::warn!(scenario = %job.scenario.display(), "{e}");
+            return failed_entry(name.clone(), &id, None, e.to_string());
         }
     };
     run_loaded(&scenario, job.seed_index, out, renderer).0
 }
 
 /// Runs a scenario that is already loaded (and possibly edited, e.g. by a parameter sweep)
-/// with seed index `seed_index`, as [`run_job`] does, and also hands back its result.
+/// with seed index `seed_index`, as [`run_job`] does, and also hands back its result. The
+/// run's folder is `out/FILE-seedN` (the stem of `scenario.path`); the entry's `artifacts`
+/// is that folder relative to `out`.
 pub fn run_loaded(
     scenario: &format::Scenario,
     seed_index: u64,
@@ -161,7 +319,13 @@ pub fn run_loaded(
     let scenario = scenario.clone();
     // Seeds wrap: `seed = u64::MAX` with a second seed index is seed 0, not an overflow.
     let seed = scenario.file.seed.wrapping_add(seed_index);
-    let dir = out.join(format!("{}-seed{seed}", scenario.name));
+    let file = stem(&scenario.path);
+    let id = RunId {
+        file: &file,
+        seed_index,
+        dir: PathBuf::from(run_dir_name(&file, seed)),
+    };
+    let dir = out.join(&id.dir);
     let options = RunOptions {
         seed: Some(seed),
         tlog: None,
@@ -173,10 +337,11 @@ pub fn run_loaded(
     let output = match outcome {
         Ok(Ok(o)) => o,
         Ok(Err(e)) => {
+            tracing::warn!(scenario = %scenario.name, seed, "run failed: {e}");
             return (
-                failed_entry(scenario.name, Some(seed), dir, e.to_string()),
+                failed_entry(scenario.name, &id, Some(seed), e.to_string()),
                 None,
-            )
+            );
         }
         Err(panic) => {
             let msg = panic
@@ -185,7 +350,8 @@ pub fn run_loaded(
                 .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_else(|| "unknown panic".to_string());
             let why = format!("panicked: {msg}");
-            return (failed_entry(scenario.name, Some(seed), dir, why), None);
+            tracing::error!(scenario = %scenario.name, seed, "{why}");
+            return (failed_entry(scenario.name, &id, Some(seed), why), None);
         }
     };
     let mut failure = failed_checks(&output.result);
@@ -197,19 +363,47 @@ pub fn run_loaded(
     let r = &output.result;
     let entry = Entry {
         scenario: r.scenario.clone(),
+        file: file.clone(),
+        seed_index,
         seed: Some(seed),
         passed: r.passed && failure.is_none(),
         outcome: r.outcome.clone(),
         touchdown_m: r.touchdown.as_ref().map(|t| t.position_m),
         clearance_m: r.touchdown.as_ref().and_then(|t| t.clearance_m),
         vertical_speed_mps: r.touchdown.as_ref().map(|t| t.vertical_speed_mps),
+        time_to_land_s: (r.outcome == "landed")
+            .then(|| r.touchdown.as_ref().map(|t| t.time_s))
+            .flatten(),
+        decisions: Some(decision_count(r)),
         sim_time_s: r.sim_time_s,
         wall_time_s: r.wall_time_s,
         failure,
-        artifacts: dir,
+        checks: r.checks.clone(),
+        artifacts: id.dir,
         output_error,
     };
     (entry, Some(output.result))
+}
+
+/// The prefix of every companion decision in a run's events.
+pub const DECISION_PREFIX: &str = "companion → ";
+
+/// How many decisions the companion took in a run (its `companion → …` events).
+pub fn decision_count(r: &RunResult) -> u64 {
+    r.events
+        .iter()
+        .filter(|e| e.text.starts_with(DECISION_PREFIX))
+        .count() as u64
+}
+
+/// One check in words with its value and limit: `touchdown_within: 1.32 (limit 1) — …`.
+pub fn describe_check(c: &CheckResult) -> String {
+    let numbers = match (c.value, c.limit) {
+        (Some(v), Some(l)) => format!(" = {v:.3} (limit {l})"),
+        (Some(v), None) => format!(" = {v:.3}"),
+        _ => String::new(),
+    };
+    format!("{}{numbers}: {}", c.name, c.detail)
 }
 
 fn failed_checks(r: &RunResult) -> Option<String> {
@@ -217,19 +411,20 @@ fn failed_checks(r: &RunResult) -> Option<String> {
         .checks
         .iter()
         .filter(|c| !c.passed)
-        .map(|c| format!("{}: {}", c.name, c.detail))
+        .map(describe_check)
         .collect();
     (!failed.is_empty()).then(|| failed.join("; "))
 }
 
-/// Writes result.json, trajectory.csv, flight.png, topdown.png and the companion's decision
-/// frames (depth + detector mask PNGs) into `dir`.
+/// Writes topdown.png, the companion's decision frames (the raw 16-bit depth PNG, a colour
+/// preview and the detector mask), then trajectory.csv, flight.png and, last, result.json
+/// into `dir`: a folder holding `result.json` is complete.
 pub fn write_artifacts(
     dir: &Path,
     scene: &sim::scene::Scene,
     output: &runner::RunOutput,
 ) -> Result<(), String> {
-    report::write_run(dir, &output.result, &output.samples).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     report::topdown::write_topdown(
         &dir.join("topdown.png"),
         scene,
@@ -241,7 +436,73 @@ pub fn write_artifacts(
     for kf in &output.key_frames {
         write_key_frame(dir, kf)?;
     }
+    report::write_run(dir, &output.result, &output.samples).map_err(|e| e.to_string())?;
     Ok(())
+}
+
+/// The decision-frame mask's value for ground (floor), as the dataset's `floor.png`: 255.
+pub const MASK_FLOOR: u8 = 255;
+/// The decision-frame mask's value for pixels the detector could not classify: 127.
+pub const MASK_UNKNOWN: u8 = 127;
+/// The decision-frame mask's value for obstacles: 0.
+pub const MASK_OBSTACLE: u8 = 0;
+
+/// A detector mask (`detector::mask`: 0 ground, 128 unknown, 255 obstacle) in the polarity of
+/// the dataset's `floor.png`: [`MASK_FLOOR`] ground, [`MASK_UNKNOWN`], [`MASK_OBSTACLE`].
+pub fn floor_polarity(class: u8) -> u8 {
+    match class {
+        detector::mask::GROUND => MASK_FLOOR,
+        detector::mask::OBSTACLE => MASK_OBSTACLE,
+        _ => MASK_UNKNOWN,
+    }
+}
+
+/// The colour of a depth reading between `near` and `far` mm: blue (near) through green and
+/// yellow to red (far); no reading (0) is black.
+fn depth_colour(mm: u16, near: u16, far: u16) -> [u8; 3] {
+    const STOPS: [[f64; 3]; 5] = [
+        [48.0, 18.0, 160.0],
+        [30.0, 120.0, 230.0],
+        [40.0, 190.0, 110.0],
+        [240.0, 220.0, 40.0],
+        [210.0, 40.0, 30.0],
+    ];
+    if mm == 0 {
+        return [0, 0, 0];
+    }
+    let span = f64::from(far.saturating_sub(near).max(1));
+    let t = (f64::from(mm.saturating_sub(near)) / span).clamp(0.0, 1.0) * 4.0;
+    let i = (t.floor() as usize).min(3);
+    let f = t - i as f64;
+    let mut rgb = [0u8; 3];
+    for (k, c) in rgb.iter_mut().enumerate() {
+        *c = (STOPS[i][k] + f * (STOPS[i + 1][k] - STOPS[i][k])).round() as u8;
+    }
+    rgb
+}
+
+/// An RGB preview of a decision frame: depth in colour over the frame's own range, obstacle
+/// pixels of the detector shaded red and unknown ones dimmed.
+pub fn preview_rgb(kf: &KeyFrame) -> Vec<u8> {
+    let valid = kf.depth_mm.iter().copied().filter(|&d| d > 0);
+    let (near, far) = valid.fold((u16::MAX, 0u16), |(lo, hi), d| (lo.min(d), hi.max(d)));
+    let mut rgb = Vec::with_capacity(kf.depth_mm.len() * 3);
+    for (i, &d) in kf.depth_mm.iter().enumerate() {
+        let mut c = depth_colour(d, near, far);
+        match kf.mask.get(i).copied() {
+            Some(detector::mask::OBSTACLE) => {
+                c = [
+                    (0.45 * f64::from(c[0]) + 0.55 * 255.0) as u8,
+                    (0.45 * f64::from(c[1])) as u8,
+                    (0.45 * f64::from(c[2])) as u8,
+                ];
+            }
+            Some(detector::mask::GROUND) | None => {}
+            Some(_) => c = c.map(|v| v / 2),
+        }
+        rgb.extend_from_slice(&c);
+    }
+    rgb
 }
 
 fn write_key_frame(dir: &Path, kf: &KeyFrame) -> Result<(), String> {
@@ -251,22 +512,40 @@ fn write_key_frame(dir: &Path, kf: &KeyFrame) -> Result<(), String> {
         &dir.join(format!("{stem}_depth.png")),
         kf.width,
         kf.height,
+        png::ColorType::Grayscale,
         png::BitDepth::Sixteen,
         &depth_bytes,
     )?;
     write_png(
+        &dir.join(format!("{stem}_preview.png")),
+        kf.width,
+        kf.height,
+        png::ColorType::Rgb,
+        png::BitDepth::Eight,
+        &preview_rgb(kf),
+    )?;
+    let mask: Vec<u8> = kf.mask.iter().map(|&m| floor_polarity(m)).collect();
+    write_png(
         &dir.join(format!("{stem}_mask.png")),
         kf.width,
         kf.height,
+        png::ColorType::Grayscale,
         png::BitDepth::Eight,
-        &kf.mask,
+        &mask,
     )
 }
 
-fn write_png(path: &Path, w: u32, h: u32, depth: png::BitDepth, data: &[u8]) -> Result<(), String> {
+fn write_png(
+    path: &Path,
+    w: u32,
+    h: u32,
+    colour: png::ColorType,
+    depth: png::BitDepth,
+    data: &[u8],
+) -> Result<(), String> {
     landsim_files::write_atomic_with(path, |out| {
         let mut enc = png::Encoder::new(out, w, h);
-        enc.set_color(png::ColorType::Grayscale);
+        enc.set_color(colour);
         enc.set_depth(depth);
         let mut writer = enc.write_header().map_err(std::io::Error::other)?;
         writer
@@ -300,6 +579,51 @@ mod tests {
             "the shards together are the whole suite, once"
         );
         assert_eq!(shard(all.clone(), 2, 4), shard(all, 2, 4), "deterministic");
+    }
+
+    #[test]
+    fn the_shard_comes_from_the_runner_environment() {
+        use summary::Shard;
+        let env = |pairs: &'static [(&'static str, &'static str)]| {
+            move |k: &str| {
+                pairs
+                    .iter()
+                    .find(|(n, _)| *n == k)
+                    .map(|(_, v)| v.to_string())
+            }
+        };
+        let s = |index, count| Ok(Shard { index, count });
+        assert_eq!(shard_from_env(env(&[("LANDSIM_SHARD", "2/3")])), s(2, 3));
+        assert_eq!(
+            shard_from_env(env(&[
+                ("JOB_COMPLETION_INDEX", "0"),
+                ("LANDSIM_SHARD_COUNT", "4")
+            ])),
+            s(1, 4)
+        );
+        assert_eq!(
+            shard_from_env(env(&[
+                ("SLURM_ARRAY_TASK_ID", "5"),
+                ("SLURM_ARRAY_TASK_COUNT", "5"),
+                ("SLURM_ARRAY_TASK_MIN", "1")
+            ])),
+            s(5, 5)
+        );
+        assert!(shard_from_env(env(&[])).is_err());
+        assert!(shard_from_env(env(&[
+            ("JOB_COMPLETION_INDEX", "3"),
+            ("LANDSIM_SHARD_COUNT", "3")
+        ]))
+        .is_err());
+        assert!(shard_from_env(env(&[
+            ("JOB_COMPLETION_INDEX", "x"),
+            ("LANDSIM_SHARD_COUNT", "3")
+        ]))
+        .is_err());
+        assert!(shard_from_env(env(&[("JOB_COMPLETION_INDEX", "1")])).is_err());
+        assert!(
+            parse_shard("0/3").is_err() && parse_shard("4/3").is_err() && parse_shard("1").is_err()
+        );
     }
 
     #[test]

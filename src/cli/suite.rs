@@ -1,71 +1,89 @@
-//! `landsim suite DIR [--out DIR] [--junit FILE] [--jobs N] [--seeds K] [--shard I/N]`:
-//! every scenario of a folder × K seeds, in parallel, with a summary a CI job can trust.
+//! `landsim suite DIR [--out DIR] [--junit FILE] [--jobs N] [--seeds K] [--shard I/N|auto]
+//! [--baseline OLD/summary.json] [--tolerance FIGURE=V]… [--markdown FILE]`: every scenario
+//! of a folder × K seeds, in parallel, with a summary a CI job can trust; `landsim suite
+//! merge OUT1 OUT2 … --out DIR`: the shards of one suite as one.
 
 use super::{args, bad_input, Verdict};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use landsim_files::write_atomic;
 use rayon::prelude::*;
+use scenarios::suite::baseline::{self, Comparison, Tolerances};
+use scenarios::suite::summary::{self, Summary};
 use scenarios::suite::{self, Entry};
-use std::path::PathBuf;
-use std::time::Duration;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Arguments of `landsim suite`.
 #[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct SuiteArgs {
+    /// `merge`: combine shard outputs.
+    #[command(subcommand)]
+    pub command: Option<SuiteCommand>,
     /// Folder of scenario files (`*.toml`).
-    pub dir: PathBuf,
-    /// Output folder: one artifacts folder per run, `summary.json`.
+    #[arg(required = true)]
+    pub dir: Option<PathBuf>,
+    /// Output folder: one artifacts folder per run (`FILE-seedN`), `summary.json`.
     #[arg(long, default_value = "out/suite")]
     pub out: PathBuf,
-    /// Also write a JUnit XML report here.
-    #[arg(long)]
-    pub junit: Option<PathBuf>,
     /// Parallel runs, 1 to 1024 (default: one per core).
     #[arg(long, value_parser = args::jobs())]
     pub jobs: Option<usize>,
     /// Seeds per scenario, 1 to 10000: the scenario's seed, +1, … +K−1.
     #[arg(long, default_value_t = 1, value_parser = args::seeds())]
     pub seeds: u64,
-    /// Run only share I of N (1-based), e.g. `--shard 2/4`, deterministically.
+    /// Run only share I of N (1-based), e.g. `--shard 2/4`, deterministically; `auto` reads
+    /// it from the environment (LANDSIM_SHARD=I/N, JOB_COMPLETION_INDEX with
+    /// LANDSIM_SHARD_COUNT, or SLURM_ARRAY_TASK_ID with SLURM_ARRAY_TASK_COUNT).
     #[arg(long)]
     pub shard: Option<String>,
     /// Depth renderer: gpu, cpu or auto.
     #[arg(long, default_value = "auto")]
     pub renderer: String,
+    #[command(flatten)]
+    pub report: ReportArgs,
 }
 
-fn parse_shard(text: &str) -> anyhow::Result<(usize, usize)> {
-    let parse = || -> Option<(usize, usize)> {
-        let (i, n) = text.split_once('/')?;
-        let (i, n) = (i.trim().parse().ok()?, n.trim().parse().ok()?);
-        (n >= 1 && (1..=n).contains(&i)).then_some((i, n))
-    };
-    parse().ok_or_else(|| bad_input(format!("--shard {text}: expected I/N with 1 <= I <= N")))
+/// What `suite` and `suite merge` write besides `summary.json`.
+#[derive(clap::Args, Debug)]
+pub struct ReportArgs {
+    /// Also write a JUnit XML report here.
+    #[arg(long)]
+    pub junit: Option<PathBuf>,
+    /// Compare each run with the same scenario file and seed in this earlier `summary.json`;
+    /// exit 1 only on a regression (a new failure or a drift beyond tolerance).
+    #[arg(long)]
+    pub baseline: Option<PathBuf>,
+    /// With --baseline: a figure's tolerance, FIGURE=VALUE (touchdown_m, clearance_m,
+    /// vertical_speed_mps, time_to_land_s, decisions); repeatable.
+    #[arg(long = "tolerance")]
+    pub tolerances: Vec<String>,
+    /// Also write a Markdown summary here (e.g. "$GITHUB_STEP_SUMMARY").
+    #[arg(long)]
+    pub markdown: Option<PathBuf>,
 }
 
-fn junit(entries: &[Entry]) -> anyhow::Result<String> {
-    use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
-    let mut suite = TestSuite::new("landsim scenarios");
-    for e in entries {
-        let name = match e.seed {
-            Some(seed) => format!("{} (seed {seed})", e.scenario),
-            None => e.scenario.clone(),
-        };
-        let status = if e.passed {
-            TestCaseStatus::success()
-        } else {
-            let mut s = TestCaseStatus::non_success(NonSuccessKind::Failure);
-            s.set_message(e.failure.clone().unwrap_or_else(|| e.outcome.clone()));
-            s
-        };
-        let mut case = TestCase::new(name, status);
-        case.set_time(Duration::from_secs_f64(e.wall_time_s.max(0.0)));
-        suite.add_test_case(case);
-    }
-    let mut report = Report::new("landsim");
-    report.add_test_suite(suite);
-    Ok(report.to_string()?)
+/// Subcommands of `landsim suite`.
+#[derive(clap::Subcommand, Debug)]
+pub enum SuiteCommand {
+    /// Merge the output folders of the shards of one suite: summary, JUnit, baseline
+    /// comparison of the whole, and the run folders copied together.
+    Merge(MergeArgs),
+}
+
+/// Arguments of `landsim suite merge`.
+#[derive(clap::Args, Debug)]
+pub struct MergeArgs {
+    /// The shards' output folders (each with its `summary.json`).
+    #[arg(required = true, num_args = 1..)]
+    pub shards: Vec<PathBuf>,
+    /// Output folder of the whole suite.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub report: ReportArgs,
 }
 
 fn fmt_opt(v: Option<f64>, digits: usize) -> String {
@@ -99,59 +117,74 @@ fn print_table(entries: &[Entry]) {
     }
 }
 
-/// Runs `landsim suite`.
-pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
-    let renderer: sim::kinect::RendererChoice = args
-        .renderer
-        .parse()
-        .map_err(|e: sim::kinect::KinectError| bad_input(format!("--renderer: {e}")))?;
-    let files = suite::discover(&args.dir).map_err(|e| {
-        bad_input(format!(
-            "{}: cannot read the folder: {e}",
-            args.dir.display()
-        ))
-    })?;
-    if files.is_empty() {
-        return Err(bad_input(format!(
-            "{}: no scenario files (*.toml) found",
-            args.dir.display()
-        )));
+/// What was checked before any work: the outputs can be written, the baseline reads.
+struct Prepared {
+    baseline: Option<Summary>,
+    tolerances: Tolerances,
+}
+
+fn prepare(out: &Path, r: &ReportArgs) -> anyhow::Result<Prepared> {
+    let tolerances = Tolerances::default()
+        .with_overrides(&r.tolerances)
+        .map_err(|e| bad_input(e.to_string()))?;
+    if !r.tolerances.is_empty() && r.baseline.is_none() {
+        return Err(bad_input("--tolerance belongs to --baseline"));
     }
-    let mut jobs = suite::jobs(&files, args.seeds).map_err(|e| bad_input(e.to_string()))?;
-    if let Some(s) = &args.shard {
-        let (i, n) = parse_shard(s)?;
-        jobs = suite::shard(jobs, i, n);
-    }
-    landsim_files::prepare_output_dir(&args.out)?;
-    if let Some(path) = &args.junit {
+    let baseline = match &r.baseline {
+        Some(p) => Some(Summary::read(p).map_err(|e| bad_input(format!("--baseline {e}")))?),
+        None => None,
+    };
+    landsim_files::prepare_output_dir(out)?;
+    for path in [&r.junit, &r.markdown].into_iter().flatten() {
         landsim_files::prepare_output_file(path)?;
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
-        .build()
-        .context("starting the worker threads")?;
-    let bar = ProgressBar::new(jobs.len() as u64);
-    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} {msg}") {
-        bar.set_style(style);
+    Ok(Prepared {
+        baseline,
+        tolerances,
+    })
+}
+
+/// Writes `summary.json`, the JUnit XML, the Markdown, prints the table and the baseline
+/// comparison, and gives the verdict: with a baseline, fail only on a regression.
+fn finish(
+    out: &Path,
+    summary: &Summary,
+    r: &ReportArgs,
+    prepared: &Prepared,
+) -> anyhow::Result<Verdict> {
+    let entries = &summary.runs;
+    print_table(entries);
+    println!("{} passed, {} failed", summary.passed, summary.failed);
+    write_atomic(&out.join("summary.json"), summary.to_json()?.as_bytes())?;
+    if let Some(path) = &r.junit {
+        write_atomic(path, suite::junit::junit_xml(entries)?.as_bytes())?;
     }
-    let entries: Vec<Entry> = pool.install(|| {
-        jobs.par_iter()
-            .map(|job| {
-                let entry = suite::run_job(job, &args.out, renderer);
-                bar.inc(1);
-                entry
-            })
-            .collect()
-    });
-    bar.finish_and_clear();
-    print_table(&entries);
-    let passed = entries.iter().filter(|e| e.passed).count();
-    println!("{passed} passed, {} failed", entries.len() - passed);
-    let summary = serde_json::to_string_pretty(&entries)? + "\n";
-    let summary_path = args.out.join("summary.json");
-    write_atomic(&summary_path, summary.as_bytes())?;
-    if let Some(path) = &args.junit {
-        write_atomic(path, junit(&entries)?.as_bytes())?;
+    let comparison: Option<Comparison> = prepared
+        .baseline
+        .as_ref()
+        .map(|b| baseline::compare(b, entries, &prepared.tolerances));
+    if let Some(c) = &comparison {
+        for line in c.lines() {
+            println!("{line}");
+        }
+        write_atomic(
+            &out.join("baseline.json"),
+            (serde_json::to_string_pretty(c)? + "\n").as_bytes(),
+        )?;
+        println!(
+            "against the baseline: {}",
+            if c.regressed() {
+                "REGRESSION"
+            } else {
+                "no regression"
+            }
+        );
+    }
+    if let Some(path) = &r.markdown {
+        write_atomic(
+            path,
+            baseline::markdown(entries, comparison.as_ref()).as_bytes(),
+        )?;
     }
     let unwritten: Vec<&String> = entries
         .iter()
@@ -164,5 +197,106 @@ pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
             entries.len()
         );
     }
-    Ok(Verdict::from_ok(passed == entries.len()))
+    Ok(match &comparison {
+        Some(c) => Verdict::from_ok(!c.regressed()),
+        None => Verdict::from_ok(summary.failed == 0),
+    })
+}
+
+/// Runs `landsim suite`.
+pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
+    if let Some(SuiteCommand::Merge(m)) = &args.command {
+        return merge(m);
+    }
+    let Some(dir) = &args.dir else {
+        return Err(bad_input("give a folder of scenarios, or `suite merge`"));
+    };
+    let renderer: sim::kinect::RendererChoice = args
+        .renderer
+        .parse()
+        .map_err(|e: sim::kinect::KinectError| bad_input(format!("--renderer: {e}")))?;
+    let files = suite::discover(dir)
+        .map_err(|e| bad_input(format!("{}: cannot read the folder: {e}", dir.display())))?;
+    if files.is_empty() {
+        return Err(bad_input(format!(
+            "{}: no scenario files (*.toml) found",
+            dir.display()
+        )));
+    }
+    let mut jobs = suite::jobs(&files, args.seeds).map_err(|e| bad_input(e.to_string()))?;
+    let shard = match args.shard.as_deref() {
+        None => None,
+        Some("auto") => Some(suite::shard_from_env(|k| std::env::var(k).ok()).map_err(bad_input)?),
+        Some(text) => Some(suite::parse_shard(text).map_err(bad_input)?),
+    };
+    if let Some(s) = shard {
+        jobs = suite::shard(jobs, s.index, s.count);
+    }
+    let prepared = prepare(&args.out, &args.report)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.jobs.unwrap_or(0))
+        .build()
+        .context("starting the worker threads")?;
+    let total = jobs.len();
+    // A terminal gets a progress bar; a CI log one line per finished run.
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = ProgressBar::new(total as u64);
+        if let Ok(style) =
+            ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} {msg}")
+        {
+            bar.set_style(style);
+        }
+        bar
+    });
+    let done = AtomicUsize::new(0);
+    let entries: Vec<Entry> = pool.install(|| {
+        jobs.par_iter()
+            .map(|job| {
+                let started = std::time::Instant::now();
+                let entry = suite::run_job(job, &args.out, renderer);
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                match &bar {
+                    Some(bar) => bar.inc(1),
+                    None => eprintln!(
+                        "[{n}/{total}] {} seed {} {} {:.1} s",
+                        entry.file,
+                        entry.seed.map_or("-".to_string(), |s| s.to_string()),
+                        if entry.passed {
+                            "PASS"
+                        } else if entry.is_error() {
+                            "ERROR"
+                        } else {
+                            "FAIL"
+                        },
+                        started.elapsed().as_secs_f64()
+                    ),
+                }
+                entry
+            })
+            .collect()
+    });
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let scenarios = files.iter().map(|f| suite::stem(f)).collect();
+    let summary = Summary::new(scenarios, args.seeds, shard, entries);
+    finish(&args.out, &summary, &args.report, &prepared)
+}
+
+/// Runs `landsim suite merge`.
+fn merge(args: &MergeArgs) -> anyhow::Result<Verdict> {
+    let mut shards = Vec::with_capacity(args.shards.len());
+    for dir in &args.shards {
+        let s = Summary::read(&dir.join("summary.json")).map_err(|e| bad_input(e.to_string()))?;
+        shards.push((dir.clone(), s));
+    }
+    let merged = summary::merge(&shards).map_err(|e| bad_input(e.to_string()))?;
+    let prepared = prepare(&args.out, &args.report)?;
+    for (dir, s) in &shards {
+        for run in &s.runs {
+            suite::copy_run(&dir.join(&run.artifacts), &args.out.join(&run.artifacts))
+                .map_err(|e| anyhow::anyhow!("copying a run folder: {e}"))?;
+        }
+    }
+    finish(&args.out, &merged, &args.report, &prepared)
 }
