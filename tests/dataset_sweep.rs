@@ -254,7 +254,7 @@ fn bad_ranges_methods_and_parameters_exit_2_with_a_reason() {
                 "--out",
                 o_,
             ],
-            "unknown parameter `detector.gain` (known: detector.threshold_mm",
+            "unknown scenario key `detector.gain`; close matches:",
         ),
         (
             vec![
@@ -474,6 +474,70 @@ fn the_landing_sweep_counts_refusals_and_landings_per_value() {
     assert!(out
         .join("runs/companion.max_fit_rms_mm=0.5/small_landing-seed1/result.json")
         .is_file());
+    let ci = &normal["success_ci95"];
+    assert!(
+        ci[0].as_f64().unwrap() < 1.0 && ci[1].as_f64().unwrap() > 0.99,
+        "{ci}"
+    );
+
+    // A grid of two keys by dotted path, with gates: the strict fit limit refuses, so
+    // `refusal==0` fails and the exit code says so.
+    let grid = dir.path().join("grid");
+    let o = landsim(&[
+        "sweep",
+        "--landing",
+        scene.to_str().unwrap(),
+        "--param",
+        "companion.max_fit_rms_mm=0.5:60.5:60",
+        "--param",
+        "vehicle.params.LAND_SPEED=50:50:10",
+        "--require",
+        "refusal==0",
+        "--require",
+        "unsafe==0",
+        "--renderer",
+        "cpu",
+        "--out",
+        grid.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("gate FAILED: refusal==0 fails at companion.max_fit_rms_mm=0.5,vehicle.params.LAND_SPEED=50"), "{}", text(&o));
+    let j = json(&grid.join("landing.json"));
+    assert_eq!(j["params"].as_array().unwrap().len(), 2);
+    assert_eq!(j["values"].as_array().unwrap().len(), 2);
+    assert_eq!(j["gate_failures"].as_array().unwrap().len(), 1, "{j}");
+    assert!(grid.join("landing.png").is_file());
+    for (bad, why) in [
+        (
+            vec![
+                "--param",
+                "companion.max_fit_rms_mm=0.5:60.5:60",
+                "--require",
+                "success>>1",
+            ],
+            "--require",
+        ),
+        (
+            vec!["--param", "companion.consistent_frame=2:3:1"],
+            "companion.consistent_frames",
+        ),
+        (
+            vec!["--param", "companion.consistent_frames=0:1:1"],
+            "consistent_frames",
+        ),
+    ] {
+        let mut args = vec![
+            "sweep",
+            "--landing",
+            scene.to_str().unwrap(),
+            "--out",
+            grid.to_str().unwrap(),
+        ];
+        args.extend(bad);
+        let o = landsim(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(why), "{args:?}: {}", text(&o));
+    }
 }
 
 #[test]

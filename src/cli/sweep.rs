@@ -1,7 +1,8 @@
 //! `landsim sweep DATASET --methods M,… --thresholds FROM:TO:STEP --out DIR`: ROC, accuracy
 //! against threshold and per-frame accuracy / fit RMS of each method over a labelled
-//! dataset; `landsim sweep --landing DIR --param NAME=FROM:TO:STEP --seeds K --out DIR`:
-//! landing outcomes of whole flights against one parameter.
+//! dataset; `landsim sweep --landing DIR --param KEY=FROM:TO:STEP [--param KEY2=…]
+//! [--require 'success>=0.95']… --seeds K --out DIR`: landing outcomes of whole flights
+//! against any numeric scenario key, or a grid of two; the gates make the exit code.
 
 use super::dataset::progress_bar;
 use super::{args, bad_input, Verdict};
@@ -37,10 +38,16 @@ pub struct SweepArgs {
     /// Sweep landing outcomes instead: a folder of scenarios (or one scenario file).
     #[arg(long, conflicts_with = "dataset")]
     pub landing: Option<PathBuf>,
-    /// With --landing: the parameter and its values, NAME=FROM:TO:STEP (detector.threshold_mm,
-    /// companion.max_fit_rms_mm).
+    /// With --landing: a numeric scenario key by dotted path and its values,
+    /// KEY=FROM:TO:STEP (companion.consistent_frames, vehicle.params.LAND_SPEED,
+    /// world.wind.mean_enu_mps.0, detector.threshold_mm, …); twice for a grid of two.
     #[arg(long, allow_hyphen_values = true)]
-    pub param: Option<String>,
+    pub param: Vec<String>,
+    /// With --landing: a gate every swept point must meet, METRIC OP NUMBER with METRIC one of
+    /// success, unsafe, refusal (rates 0–1), crashes, time_to_land (s); e.g. 'success>=0.95',
+    /// 'unsafe==0'. Repeatable; exit 1 when one fails.
+    #[arg(long)]
+    pub require: Vec<String>,
     /// With --landing: seeds per scenario, 1 to 10000.
     #[arg(long, default_value_t = 1, value_parser = args::seeds())]
     pub seeds: u64,
@@ -69,8 +76,8 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<Verdict> {
         .context("starting the worker threads")?;
     match (&args.dataset, &args.landing) {
         (Some(d), None) => {
-            if args.param.is_some() {
-                return Err(bad_input("--param belongs to --landing"));
+            if !args.param.is_empty() || !args.require.is_empty() {
+                return Err(bad_input("--param and --require belong to --landing"));
             }
             pool.install(|| roc(args, d))
         }
@@ -144,12 +151,23 @@ fn roc(args: &SweepArgs, dir: &std::path::Path) -> anyhow::Result<Verdict> {
 }
 
 fn landing(args: &SweepArgs, dir: &std::path::Path) -> anyhow::Result<Verdict> {
-    let Some(text) = &args.param else {
+    if args.param.is_empty() {
         return Err(bad_input(
-            "--landing needs --param NAME=FROM:TO:STEP (e.g. detector.threshold_mm=20:120:10)",
+            "--landing needs --param KEY=FROM:TO:STEP (e.g. detector.threshold_mm=20:120:10)",
         ));
-    };
-    let (param, values) = landing::parse_param(text).map_err(|e| bad_input(e.to_string()))?;
+    }
+    let params = args
+        .param
+        .iter()
+        .map(|t| landing::parse_param(t))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| bad_input(e.to_string()))?;
+    let requirements = args
+        .require
+        .iter()
+        .map(|t| landing::Requirement::parse(t))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| bad_input(e.to_string()))?;
     let renderer: sim::kinect::RendererChoice = args
         .renderer
         .parse()
@@ -157,10 +175,7 @@ fn landing(args: &SweepArgs, dir: &std::path::Path) -> anyhow::Result<Verdict> {
     let (scenarios, skipped) =
         landing::companion_scenarios(dir).map_err(|e| bad_input(e.to_string()))?;
     for s in &skipped {
-        eprintln!(
-            "skipped {s} (no [companion]: {} does not apply)",
-            param.name()
-        );
+        eprintln!("skipped {s} (no [companion]: the landing sweep does not apply)");
     }
     let options = LandingOptions {
         seeds: args.seeds,
@@ -169,36 +184,36 @@ fn landing(args: &SweepArgs, dir: &std::path::Path) -> anyhow::Result<Verdict> {
     };
     landsim_files::prepare_output_dir(&args.out)?;
     let start = Instant::now();
-    let runs = values.len() * scenarios.len() * args.seeds as usize;
+    let points: usize = params.iter().map(|(_, v)| v.len()).product();
+    let runs = points * scenarios.len() * args.seeds as usize;
     let bar = progress_bar(runs as u64, "runs");
-    let result = landing::landing_sweep(
-        &scenarios,
-        &skipped,
-        param,
-        &values,
-        &options,
-        &args.out,
-        &|| bar.inc(1),
-    );
+    let result =
+        landing::landing_sweep(&scenarios, &skipped, &params, &options, &args.out, &|| {
+            bar.inc(1)
+        });
     bar.finish_and_clear();
-    let result = result.map_err(|e| bad_input(e.to_string()))?;
+    let mut result = result.map_err(|e| bad_input(e.to_string()))?;
+    result.check_gates(&requirements);
     sweep::write_landing_outputs(&args.out, &result)?;
     println!(
-        "{:>24} {:>5} {:>9} {:>9} {:>9} {:>8} {:>12}",
-        param.name(),
+        "{:>32} {:>5} {:>9} {:>13} {:>9} {:>9} {:>8} {:>12}",
+        result.params.join(","),
         "runs",
         "success%",
+        "95% CI",
         "unsafe%",
         "refusal%",
         "crashes",
         "mean land s"
     );
     for v in &result.values {
+        let point: Vec<String> = v.point.iter().map(|x| x.to_string()).collect();
         println!(
-            "{:>24} {:>5} {:>9} {:>9} {:>9} {:>8} {:>12}",
-            v.value,
+            "{:>32} {:>5} {:>9} {:>13} {:>9} {:>9} {:>8} {:>12}",
+            point.join(","),
             v.runs,
             pct(v.success_rate),
+            format!("{}–{}", pct(v.success_ci95[0]), pct(v.success_ci95[1])),
             pct(v.unsafe_rate),
             pct(v.refusal_rate),
             v.crashes,
@@ -211,5 +226,13 @@ fn landing(args: &SweepArgs, dir: &std::path::Path) -> anyhow::Result<Verdict> {
         args.out.display()
     );
     eprintln!("{runs} runs in {:.1} s", start.elapsed().as_secs_f64());
-    Ok(Verdict::Pass)
+    for r in &requirements {
+        if !result.gate_failures.iter().any(|f| f.starts_with(&r.text)) {
+            println!("gate {}: met at every point", r.text);
+        }
+    }
+    for f in &result.gate_failures {
+        println!("gate FAILED: {f}");
+    }
+    Ok(Verdict::from_ok(result.gate_failures.is_empty()))
 }

@@ -141,17 +141,20 @@ pub fn write_roc_outputs(out: &Path, report: &SweepReport) -> Result<(), OutputE
 /// The landing table as CSV.
 pub fn landing_csv(s: &LandingSweep) -> String {
     let mut out = format!(
-        "{},runs,passed,success_rate,unsafe_touchdowns,unsafe_rate,refusals,refusal_rate,crashes,landed,mean_time_to_land_s\n",
-        s.param
+        "{},runs,passed,success_rate,success_ci95_low,success_ci95_high,unsafe_touchdowns,unsafe_rate,refusals,refusal_rate,crashes,landed,mean_time_to_land_s\n",
+        s.params.join(",")
     );
     for v in &s.values {
+        let point: Vec<String> = v.point.iter().map(|x| num(*x)).collect();
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{}",
-            num(v.value),
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            point.join(","),
             v.runs,
             v.passed,
             num(v.success_rate),
+            num(v.success_ci95[0]),
+            num(v.success_ci95[1]),
             v.unsafe_touchdowns,
             num(v.unsafe_rate),
             v.refusals,

@@ -346,9 +346,13 @@ pub fn write_method_panels(
     })
 }
 
-/// The landing-outcome chart: success, unsafe-touchdown and refusal rates against the
-/// parameter value (upper) and the mean time to land (lower).
+/// The landing-outcome chart: for one parameter, success, unsafe-touchdown and refusal rates
+/// against its value (upper) and the mean time to land (lower); for two, a heat map of the
+/// success rate over the grid, each cell labelled with its rate and unsafe count.
 pub fn write_landing(path: &Path, sweep: &LandingSweep) -> Result<(), PlotError> {
+    if sweep.params.len() == 2 {
+        return write_heat_map(path, sweep);
+    }
     let title = format!(
         "landing outcomes against {} ({} scenarios x {} seeds)",
         sweep.param,
@@ -416,5 +420,113 @@ pub fn write_landing(path: &Path, sweep: &LandingSweep) -> Result<(), PlotError>
             &times,
             true,
         )
+    })
+}
+
+/// Red (0) through yellow to green (1).
+fn rate_colour(rate: f64) -> RGBColor {
+    let r = rate.clamp(0.0, 1.0);
+    let (lo, mid, hi) = (
+        (215.0, 48.0, 39.0),
+        (254.0, 224.0, 139.0),
+        (26.0, 152.0, 80.0),
+    );
+    let lerp = |a: (f64, f64, f64), b: (f64, f64, f64), t: f64| {
+        RGBColor(
+            (a.0 + t * (b.0 - a.0)) as u8,
+            (a.1 + t * (b.1 - a.1)) as u8,
+            (a.2 + t * (b.2 - a.2)) as u8,
+        )
+    };
+    if r < 0.5 {
+        lerp(lo, mid, 2.0 * r)
+    } else {
+        lerp(mid, hi, 2.0 * r - 1.0)
+    }
+}
+
+/// The two-parameter chart: a cell per grid point coloured by its success rate.
+fn write_heat_map(path: &Path, sweep: &LandingSweep) -> Result<(), PlotError> {
+    let title = format!(
+        "success rate over {} ({} scenarios x {} seeds)",
+        sweep.param,
+        sweep.scenarios.len(),
+        sweep.seeds
+    );
+    let mut xs: Vec<f64> = sweep
+        .values
+        .iter()
+        .filter_map(|v| v.point.first().copied())
+        .collect();
+    let mut ys: Vec<f64> = sweep
+        .values
+        .iter()
+        .filter_map(|v| v.point.get(1).copied())
+        .collect();
+    for v in [&mut xs, &mut ys] {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+    }
+    let (nx, ny) = (xs.len().max(1), ys.len().max(1));
+    render(path, (1000, 800), &title, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .margin(20)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+            .map_err(|e| draw_err(path, e))?;
+        let label = |values: &[f64], t: f64| {
+            values
+                .get(t.floor() as usize)
+                .map_or(String::new(), |v| format!("{v}"))
+        };
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_labels(nx.min(20))
+            .y_labels(ny.min(20))
+            .x_label_formatter(&|t| label(&xs, *t))
+            .y_label_formatter(&|t| label(&ys, *t))
+            .x_desc(sweep.params[0].as_str())
+            .y_desc(sweep.params[1].as_str())
+            .label_style((FONT, 13))
+            .draw()
+            .map_err(|e| draw_err(path, e))?;
+        for v in &sweep.values {
+            let (Some(x), Some(y)) = (v.point.first(), v.point.get(1)) else {
+                continue;
+            };
+            let i = xs.iter().position(|a| a == x).unwrap_or(0) as f64;
+            let j = ys.iter().position(|b| b == y).unwrap_or(0) as f64;
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(i, j), (i + 1.0, j + 1.0)],
+                    rate_colour(v.success_rate).filled(),
+                )))
+                .map_err(|e| draw_err(path, e))?;
+            let text = format!(
+                "{:.0}% ({:.0}-{:.0})",
+                100.0 * v.success_rate,
+                100.0 * v.success_ci95[0],
+                100.0 * v.success_ci95[1]
+            );
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    text,
+                    (i + 0.08, j + 0.6),
+                    (FONT, 13).into_font().color(&BLACK),
+                )))
+                .map_err(|e| draw_err(path, e))?;
+            if v.unsafe_touchdowns > 0 {
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format!("{} unsafe", v.unsafe_touchdowns),
+                        (i + 0.08, j + 0.3),
+                        (FONT, 12).into_font().color(&BLACK),
+                    )))
+                    .map_err(|e| draw_err(path, e))?;
+            }
+        }
+        Ok(())
     })
 }
