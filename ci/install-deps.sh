@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # Installs what the tests need when it is missing: the Vulkan software adapter (lavapipe) for
-# the wgpu depth renderer, Python's pymavlink for the MAVLink client tests, and the Rust
+# the wgpu depth renderer, Chromium for the report check, Python's pymavlink for the MAVLink
+# client tests, and the Rust
 # components used by the checks. Safe to run repeatedly.
 set -euo pipefail
 
 need_apt=()
 [ -e /usr/share/vulkan/icd.d/lvp_icd.x86_64.json ] || [ -n "$(ls /usr/share/vulkan/icd.d/lvp_icd*.json 2>/dev/null)" ] || need_apt+=(mesa-vulkan-drivers)
 ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1' || need_apt+=(libvulkan1)
+# Headless Chromium checks report.html (ci/report.sh).
+command -v chromium >/dev/null 2>&1 || need_apt+=(chromium)
+command -v bc >/dev/null 2>&1 || need_apt+=(bc)
 if [ ${#need_apt[@]} -gt 0 ]; then
     echo "== installing ${need_apt[*]}"
     SUDO=""

@@ -20,3 +20,5 @@ echo "== cargo test"
 cargo test --workspace --no-fail-fast
 
 bash ci/realdata.sh
+
+bash ci/report.sh

@@ -35,7 +35,20 @@ enum Command {
     Sweep(cli::sweep::SweepArgs),
 }
 
+/// Log messages of the libraries (`tracing`) go to stderr, filtered by `RUST_LOG` (e.g.
+/// `RUST_LOG=debug`, `RUST_LOG=scenarios=info`); warnings and errors by default.
+fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .without_time()
+        .try_init();
+}
+
 fn main() -> ExitCode {
+    init_logging();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

@@ -181,6 +181,12 @@ fn suite_shards_merge_and_baselines() {
         "3 shards merged equal the unsharded summary"
     );
     assert!(merged.join("hop_copy-seed2/result.json").is_file());
+    let report = std::fs::read_to_string(merged.join("report.html")).unwrap();
+    assert!(
+        report.contains("src=\"hop_copy-seed2/flight.png\""),
+        "{report}"
+    );
+    assert!(merged.join("hop_copy-seed2/flight.png").is_file());
     // Two shards only: one is missing.
     let o = landsim(
         &[

@@ -431,6 +431,7 @@ pub fn write_artifacts(
         &output.samples,
         output.result.landing_point_m,
         output.result.touchdown.as_ref().map(|t| t.position_m),
+        output.result.touchdown.as_ref().and_then(|t| t.clearance_m),
     )
     .map_err(|e| e.to_string())?;
     for kf in &output.key_frames {
@@ -481,13 +482,29 @@ fn depth_colour(mm: u16, near: u16, far: u16) -> [u8; 3] {
     rgb
 }
 
-/// An RGB preview of a decision frame: depth in colour over the frame's own range, obstacle
-/// pixels of the detector shaded red and unknown ones dimmed.
+/// Decision-frame previews keep every `PREVIEW_STEP`-th pixel of each row and column: a
+/// quarter of the pixels, enough to look at and small enough for a report of many runs.
+pub const PREVIEW_STEP: usize = 2;
+
+/// The preview's size for a frame of `width` × `height`.
+pub fn preview_size(width: u32, height: u32) -> (u32, u32) {
+    let step = PREVIEW_STEP as u32;
+    (width.div_ceil(step), height.div_ceil(step))
+}
+
+/// An RGB preview of a decision frame at [`preview_size`]: depth in colour over the frame's
+/// own range (blue near, red far, black no reading), obstacle pixels of the detector shaded
+/// red and unknown ones dimmed.
 pub fn preview_rgb(kf: &KeyFrame) -> Vec<u8> {
     let valid = kf.depth_mm.iter().copied().filter(|&d| d > 0);
     let (near, far) = valid.fold((u16::MAX, 0u16), |(lo, hi), d| (lo.min(d), hi.max(d)));
-    let mut rgb = Vec::with_capacity(kf.depth_mm.len() * 3);
-    for (i, &d) in kf.depth_mm.iter().enumerate() {
+    let (w, h) = (kf.width as usize, kf.height as usize);
+    let mut rgb = Vec::with_capacity(kf.depth_mm.len() * 3 / (PREVIEW_STEP * PREVIEW_STEP) + 3);
+    let pixels = (0..h)
+        .step_by(PREVIEW_STEP)
+        .flat_map(|y| (0..w).step_by(PREVIEW_STEP).map(move |x| y * w + x));
+    for i in pixels {
+        let d = kf.depth_mm.get(i).copied().unwrap_or(0);
         let mut c = depth_colour(d, near, far);
         match kf.mask.get(i).copied() {
             Some(detector::mask::OBSTACLE) => {
@@ -516,10 +533,11 @@ fn write_key_frame(dir: &Path, kf: &KeyFrame) -> Result<(), String> {
         png::BitDepth::Sixteen,
         &depth_bytes,
     )?;
+    let (pw, ph) = preview_size(kf.width, kf.height);
     write_png(
         &dir.join(format!("{stem}_preview.png")),
-        kf.width,
-        kf.height,
+        pw,
+        ph,
         png::ColorType::Rgb,
         png::BitDepth::Eight,
         &preview_rgb(kf),

@@ -156,6 +156,10 @@ fn finish(
     print_table(entries);
     println!("{} passed, {} failed", summary.passed, summary.failed);
     write_atomic(&out.join("summary.json"), summary.to_json()?.as_bytes())?;
+    write_atomic(
+        &out.join("report.html"),
+        scenarios::report::html::suite_html(summary, out).as_bytes(),
+    )?;
     if let Some(path) = &r.junit {
         write_atomic(path, suite::junit::junit_xml(entries)?.as_bytes())?;
     }

@@ -1,6 +1,7 @@
 //! What a run leaves behind: `result.json`, `trajectory.csv` and `flight.png`, each written
 //! atomically so an interrupted run never leaves a file that looks whole.
 
+pub mod html;
 pub mod plot;
 pub mod result;
 pub mod topdown;
@@ -80,7 +81,7 @@ pub fn write_run(
         "{} (seed {}): {}",
         result.scenario, result.seed, result.outcome
     );
-    plot::write_flight_plot(&files.plot, &title, samples)?;
+    plot::write_flight_plot(&files.plot, &title, samples, &plot::marks(result))?;
     // result.json goes last: its presence means the folder is complete.
     landsim_files::write_atomic(&files.result, result.to_json()?.as_bytes())?;
     Ok(files)

@@ -66,11 +66,75 @@ fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Draws x, y and altitude against time into `path` (PNG, 1000×700), written atomically.
+/// What a vertical mark on the flight plot stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MarkKind {
+    /// A companion decision (`companion → …`).
+    Decision,
+    /// A flight-mode change reported by the autopilot.
+    Mode,
+    /// A time limit of the scenario's checks.
+    Limit,
+}
+
+/// A moment marked on the flight plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mark {
+    /// Simulated time, seconds.
+    pub time_s: f64,
+    /// What it is.
+    pub kind: MarkKind,
+}
+
+/// The marks of a run: its companion decisions, its mode changes (autopilot messages that
+/// name a mode) and the `time_limit_s` check's limit.
+pub fn marks(result: &super::RunResult) -> Vec<Mark> {
+    let mut out: Vec<Mark> = result
+        .events
+        .iter()
+        .filter_map(|e| {
+            let kind = if e.text.starts_with("companion → ") {
+                MarkKind::Decision
+            } else if e.text.to_ascii_lowercase().contains("mode") {
+                MarkKind::Mode
+            } else {
+                return None;
+            };
+            Some(Mark {
+                time_s: e.time_s,
+                kind,
+            })
+        })
+        .collect();
+    out.extend(
+        result
+            .checks
+            .iter()
+            .filter(|c| c.name == "time_limit_s")
+            .filter_map(|c| c.limit)
+            .map(|time_s| Mark {
+                time_s,
+                kind: MarkKind::Limit,
+            }),
+    );
+    out
+}
+
+fn mark_style(kind: MarkKind) -> (RGBColor, &'static str) {
+    match kind {
+        MarkKind::Decision => (RGBColor(20, 150, 60), "companion decision"),
+        MarkKind::Mode => (RGBColor(140, 60, 180), "mode change"),
+        MarkKind::Limit => (RGBColor(200, 30, 30), "time limit"),
+    }
+}
+
+/// Draws x, y and altitude against time into `path` (PNG, 1000×700), written atomically,
+/// with a vertical line at each of `marks` (decisions, mode changes, limits).
 pub fn write_flight_plot(
     path: &Path,
     title: &str,
     samples: &[TrajectorySample],
+    marks: &[Mark],
 ) -> Result<(), PlotError> {
     ensure_font();
     // Removed on every early return below (declared before the backend, so dropped after it).
@@ -141,6 +205,37 @@ pub fn write_flight_plot(
                 samples.iter().map(|s| (s.time_s, s.position_m[2])),
                 &GREEN.mix(0.9),
             ))
+            .map_err(|e| draw_err(path, e))?
+            .label("altitude")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], GREEN));
+        let y_range = (lo.min(0.0), hi);
+        for kind in [MarkKind::Decision, MarkKind::Mode, MarkKind::Limit] {
+            let (colour, label) = mark_style(kind);
+            let times: Vec<f64> = marks
+                .iter()
+                .filter(|m| m.kind == kind && m.time_s.is_finite() && m.time_s <= t_end)
+                .map(|m| m.time_s)
+                .collect();
+            if times.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(times.iter().map(|&t| {
+                    PathElement::new(vec![(t, y_range.0), (t, y_range.1)], colour.mix(0.7))
+                }))
+                .map_err(|e| draw_err(path, e))?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x + 9, y - 6), (x + 9, y + 6)], colour)
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font((FONT, 13))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
             .map_err(|e| draw_err(path, e))?;
         root.present().map_err(|e| draw_err(path, e))?;
     }

@@ -63,13 +63,18 @@ fn rect(center: [f64; 2], size: [f64; 2], yaw_deg: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Draws the top-down view into `path` (PNG, 800×800), written atomically.
+/// The share of the view's height above the scene kept free for the legend.
+const LEGEND_BAND: f64 = 0.2;
+
+/// Draws the top-down view into `path` (PNG, 800×960: the top band holds the legend, clear
+/// of the scene), written atomically; `clearance_m` draws the touchdown's clearance circle.
 pub fn write_topdown(
     path: &Path,
     scene: &Scene,
     samples: &[TrajectorySample],
     landing_point: Option<[f64; 3]>,
     touchdown: Option<[f64; 3]>,
+    clearance_m: Option<f64>,
 ) -> Result<(), PlotError> {
     ensure_font();
     let err = |e: &dyn std::fmt::Display| PlotError::Draw {
@@ -111,14 +116,18 @@ pub fn write_topdown(
     // Removed on every early return below (declared before the backend, so dropped after it).
     let temp = TempPath::new(temp_path_keeping_extension(path));
     {
-        let root = BitMapBackend::new(temp.path(), (800, 800)).into_drawing_area();
+        let height = (800.0 * (1.0 + LEGEND_BAND)) as u32;
+        let root = BitMapBackend::new(temp.path(), (800, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let mut chart = ChartBuilder::on(&root)
             .margin(15)
             .caption("top-down view (world x east, y north)", (FONT, 18))
             .x_label_area_size(35)
             .y_label_area_size(45)
-            .build_cartesian_2d((cx - half)..(cx + half), (cy - half)..(cy + half))
+            .build_cartesian_2d(
+                (cx - half)..(cx + half),
+                (cy - half)..(cy + half + 2.0 * LEGEND_BAND * half),
+            )
             .map_err(|e| err(&e))?;
         chart
             .configure_mesh()
@@ -165,6 +174,23 @@ pub fn write_topdown(
                 .label("chosen landing point")
                 .legend(|(x, y)| Circle::new((x + 9, y), 5, GREEN.stroke_width(2)));
         }
+        if let (Some(t), Some(c)) = (touchdown, clearance_m) {
+            let ring: Vec<(f64, f64)> = (0..=72)
+                .map(|k| {
+                    let a = f64::from(k) * std::f64::consts::TAU / 72.0;
+                    (t[0] + c * a.cos(), t[1] + c * a.sin())
+                })
+                .collect();
+            let amber = RGBColor(230, 140, 0);
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    ring,
+                    amber.stroke_width(2),
+                )))
+                .map_err(|e| err(&e))?
+                .label(format!("clearance {c:.2} m"))
+                .legend(move |(x, y)| Circle::new((x + 9, y), 5, amber.stroke_width(2)));
+        }
         if let Some(t) = touchdown {
             chart
                 .draw_series(std::iter::once(Cross::new(
@@ -178,6 +204,7 @@ pub fn write_topdown(
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
             .label_font((FONT, 13))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)

@@ -209,7 +209,7 @@ impl Kinect {
                     }
                     Err(e) => {
                         if !FALLBACK_SAID.swap(true, Ordering::Relaxed) {
-                            eprintln!("kinect: {e}; using the CPU ray-cast renderer");
+                            tracing::warn!("kinect: {e}; using the CPU ray-cast renderer");
                         }
                         (
                             Backend::Cpu(CpuRenderer::new(scene)),
@@ -282,7 +282,7 @@ impl Kinect {
             Backend::Gpu(g) => g.render(&pose, proj, &mut self.render).err(),
         };
         if let Some(e) = gpu_failed {
-            eprintln!("kinect: {e}; switching to the CPU ray-cast renderer");
+            tracing::warn!("kinect: {e}; switching to the CPU ray-cast renderer");
             let c = CpuRenderer::new(&self.scene);
             c.render(&pose, &self.intrinsics, proj, &mut self.render);
             self.backend = Backend::Cpu(c);
