@@ -436,7 +436,7 @@ mod tests {
         let failing = entry(false, "landed");
         let c = compare(
             &base(vec![old.clone()]),
-            &[failing.clone()],
+            std::slice::from_ref(&failing),
             &Tolerances::default(),
         );
         assert_eq!(c.runs[0].status, Status::NewFailure);
