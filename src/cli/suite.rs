@@ -53,7 +53,7 @@ pub struct ReportArgs {
     #[arg(long)]
     pub junit: Option<PathBuf>,
     /// Compare each run with the same scenario file and seed in this earlier `summary.json`;
-    /// exit 1 only on a regression (a new failure or a drift beyond tolerance).
+    /// exit 1 only on a regression (a new failure, a drift beyond tolerance, a new run failing).
     #[arg(long)]
     pub baseline: Option<PathBuf>,
     /// With --baseline: a figure's tolerance, FIGURE=VALUE (touchdown_m, clearance_m,

@@ -12,7 +12,8 @@
 //!
 //! A figure present in one run and absent in the other (no touchdown any more) is a drift
 //! beyond any tolerance. A **regression** is a run that passed in the baseline and fails now
-//! (a new failure) or a run with a drift beyond its tolerance; a run that passes now and
+//! (a new failure), a run not in the baseline that fails, or a run with a drift beyond its
+//! tolerance; a run that passes now and
 //! failed then is **fixed**; a run failing in both is **still failing** (not a regression).
 
 use super::summary::Summary;
@@ -134,6 +135,8 @@ pub struct RunComparison {
     pub seed: Option<u64>,
     /// What happened.
     pub status: Status,
+    /// Whether it passed now.
+    pub passed: bool,
     /// Figures beyond their tolerance.
     pub drifts: Vec<Drift>,
 }
@@ -249,6 +252,7 @@ pub fn compare(baseline: &Summary, now: &[Entry], tolerances: &Tolerances) -> Co
                 file: key(e).0,
                 seed: e.seed,
                 status,
+                passed: e.passed,
                 drifts,
             }
         })
@@ -274,11 +278,13 @@ impl Comparison {
         self.runs.iter().filter(move |r| r.status == status)
     }
 
-    /// Whether any run regressed (a new failure or a drift beyond tolerance).
+    /// Whether any run regressed: a new failure, a drift beyond tolerance, or a failing run
+    /// the baseline did not have.
     pub fn regressed(&self) -> bool {
-        self.runs
-            .iter()
-            .any(|r| matches!(r.status, Status::NewFailure | Status::Drifted))
+        self.runs.iter().any(|r| {
+            matches!(r.status, Status::NewFailure | Status::Drifted)
+                || (r.status == Status::New && !r.passed)
+        })
     }
 
     /// The lines a terminal shows: regressions, fixes, drifts, missing runs.
@@ -288,6 +294,7 @@ impl Comparison {
         for r in &self.runs {
             let what = match r.status {
                 Status::NewFailure => "NEW FAILURE",
+                Status::New if !r.passed => "NEW RUN FAILING",
                 Status::Drifted => "DRIFT",
                 Status::Fixed => "fixed",
                 _ => continue,
@@ -445,11 +452,14 @@ mod tests {
         assert!(!c.regressed());
         let c = compare(
             &base(vec![failing.clone()]),
-            &[failing],
+            std::slice::from_ref(&failing),
             &Tolerances::default(),
         );
         assert_eq!(c.runs[0].status, Status::StillFailing);
         assert!(!c.regressed());
+        let c = compare(&base(Vec::new()), &[failing], &Tolerances::default());
+        assert_eq!(c.runs[0].status, Status::New);
+        assert!(c.regressed(), "a failing run the baseline did not have");
     }
 
     #[test]
