@@ -336,6 +336,7 @@ impl ForwardDetector {
             sc,
             slopes,
             self.forward.candidate_rows,
+            best.as_ref().map_or(f64::NEG_INFINITY, |b| b.0),
         );
         if let Some((line, s)) = found {
             if best.as_ref().is_none_or(|(bs, _, _)| s > *bs) {

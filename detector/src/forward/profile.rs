@@ -87,7 +87,8 @@ impl RowProfile {
         if x <= 0.0 {
             0
         } else {
-            (x.round() as usize).min(self.bins)
+            // x + 0.5 truncated is x rounded for x > 0, without the libm call.
+            ((x + 0.5) as usize).min(self.bins)
         }
     }
 

@@ -62,8 +62,26 @@ impl Scoring {
 /// Support of `line` over the rows of `profile` (see the module doc); rows where the line
 /// lies above the horizon or beyond the cap count neither way.
 pub fn score(line: &InverseLine, profile: &RowProfile, sc: &Scoring) -> f64 {
+    score_upto(line, profile, sc, f64::NEG_INFINITY, &[]).unwrap_or(f64::NEG_INFINITY)
+}
+
+/// [`score`], given up (`None`) as soon as it cannot exceed `floor`: `rest[r]` is the
+/// number of readings in rows r.. (what the remaining rows could add at most), empty for no
+/// early end. A line not given up gets the same score as from [`score`].
+fn score_upto(
+    line: &InverseLine,
+    profile: &RowProfile,
+    sc: &Scoring,
+    floor: f64,
+    rest: &[f64],
+) -> Option<f64> {
     let mut s = 0.0;
     for r in 0..profile.rows() {
+        if let Some(&left) = rest.get(r) {
+            if s + left <= floor {
+                return None;
+            }
+        }
         let w = line.a + line.b * r as f64;
         if !sc.in_range(w) {
             continue;
@@ -72,19 +90,22 @@ pub fn score(line: &InverseLine, profile: &RowProfile, sc: &Scoring) -> f64 {
         let (inside, beyond) = profile.band(r, lo, hi);
         s += f64::from(inside) - sc.beyond_weight * f64::from(beyond);
     }
-    s
+    Some(s)
 }
 
 /// Buffers of the search; reused.
 #[derive(Debug, Default, Clone)]
 pub struct LineSearch {
     cand: Vec<usize>,
+    rest: Vec<f64>,
 }
 
 impl LineSearch {
     /// The best line through two of `candidates` evenly spaced valid rows of `env` (depth per
     /// row, mm; NaN or ≤ 0 = no envelope), with its [`score`]; `None` when fewer than two
-    /// valid rows or no pair has an admitted slope.
+    /// valid rows or no pair has an admitted slope. Only lines scoring above `beat` are
+    /// looked for (`None` when none does): a line that cannot is given up part way, which
+    /// is what makes the roll search fast once one roll has found the floor.
     pub fn best(
         &mut self,
         env: &[f64],
@@ -92,7 +113,15 @@ impl LineSearch {
         sc: &Scoring,
         slopes: SlopeRange,
         candidates: usize,
+        beat: f64,
     ) -> Option<(InverseLine, f64)> {
+        // What rows r.. can add at most: their readings (a score term never exceeds them).
+        let rows = profile.rows();
+        self.rest.clear();
+        self.rest.resize(rows + 1, 0.0);
+        for r in (0..rows).rev() {
+            self.rest[r] = self.rest[r + 1] + f64::from(profile.count(r));
+        }
         self.cand.clear();
         let valid = env.iter().filter(|e| e.is_finite() && **e > 0.0).count();
         let step = (valid / candidates.max(2)).max(1);
@@ -115,9 +144,11 @@ impl LineSearch {
                     a: wa - b * ra as f64,
                     b,
                 };
-                let s = score(&line, profile, sc);
-                if best.is_none_or(|(_, bs)| s > bs) {
-                    best = Some((line, s));
+                let floor = best.map_or(beat, |(_, bs)| bs);
+                if let Some(s) = score_upto(&line, profile, sc, floor, &self.rest) {
+                    if s > floor {
+                        best = Some((line, s));
+                    }
                 }
             }
         }
