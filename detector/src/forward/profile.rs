@@ -17,13 +17,21 @@ pub const BIN_W: f64 = 1e-6;
 pub const MIN_DEPTH_MM: f64 = 300.0;
 
 /// Cumulative inverse-depth histograms of every row of a [`RowMap`]; buffers are reused.
+///
+/// Each row keeps only the bins from its nearest-but-one to its farthest reading (below the
+/// first the count is 0, above the last it is the row's total), which holds the same counts
+/// as a full histogram per row in a fraction of the memory to clear, sum and look up.
 #[derive(Debug, Default, Clone)]
 pub struct RowProfile {
     rows: usize,
     bins: usize,
     w0: f64,
-    /// `cum[r·(bins+1) + i]`: readings of row r in bins below i (farther than bin i).
+    /// Row r's counts: `cum[start[r] + j]` = readings of row r in bins below `first[r] + j`
+    /// (farther than that bin), j = 0..=`len[r]`.
     cum: Vec<u32>,
+    start: Vec<usize>,
+    first: Vec<u16>,
+    last: Vec<u16>,
     lut: Vec<u16>,
     lut_max: u16,
 }
@@ -49,27 +57,42 @@ impl RowProfile {
             self.lut = lut;
         }
         self.rows = map.rows();
-        let stride_cells = self.bins + 1;
-        self.cum.clear();
-        self.cum.resize(self.rows * stride_cells, 0);
-        let last = self.rows - 1;
         let stride = stride.max(1);
-        for v in 0..frame.height() {
-            let (start, step) = map.fixed_point_row(v);
-            let mut acc = start;
-            let st = step * stride as i64;
-            for &d in frame.row(v).iter().step_by(stride) {
-                let r = ((acc.max(0) >> 16) as usize).min(last);
-                acc += st;
-                if d != 0 && d <= max_mm {
-                    let b = usize::from(self.lut[usize::from(d)]);
-                    self.cum[r * stride_cells + b + 1] += 1;
-                }
+        // Pass 1: the bin range of every row.
+        self.first.clear();
+        self.first.resize(self.rows, u16::MAX);
+        self.last.clear();
+        self.last.resize(self.rows, 0);
+        let (first, last, lut) = (&mut self.first, &mut self.last, &self.lut);
+        for_each_reading(frame, map, max_mm, stride, |r, d| {
+            let b = lut[usize::from(d)];
+            first[r] = first[r].min(b);
+            last[r] = last[r].max(b);
+        });
+        self.start.clear();
+        let mut total = 0usize;
+        for r in 0..self.rows {
+            if self.first[r] > self.last[r] {
+                (self.first[r], self.last[r]) = (0, 0);
+                self.start.push(total);
+                total += 1;
+            } else {
+                self.start.push(total);
+                total += usize::from(self.last[r] - self.first[r]) + 2;
             }
         }
-        for row in self.cum.chunks_exact_mut(stride_cells) {
+        self.start.push(total);
+        // Pass 2: the histograms, then their running sums.
+        self.cum.clear();
+        self.cum.resize(total, 0);
+        let (cum, start, first) = (&mut self.cum, &self.start, &self.first);
+        for_each_reading(frame, map, max_mm, stride, |r, d| {
+            let b = lut[usize::from(d)];
+            cum[start[r] + usize::from(b - first[r]) + 1] += 1;
+        });
+        for r in 0..self.rows {
             let mut acc = 0u32;
-            for c in row.iter_mut() {
+            for c in self.cum[self.start[r]..self.start[r + 1]].iter_mut() {
                 acc += *c;
                 *c = acc;
             }
@@ -93,22 +116,27 @@ impl RowProfile {
     }
 
     fn row_slice(&self, r: usize) -> &[u32] {
-        let n = self.bins + 1;
-        &self.cum[r * n..(r + 1) * n]
+        &self.cum[self.start[r]..self.start[r + 1]]
+    }
+
+    /// Readings of row `r` in bins below boundary `e`.
+    fn below(&self, r: usize, e: usize) -> u32 {
+        let s = self.row_slice(r);
+        let j = e.saturating_sub(usize::from(self.first[r])).min(s.len() - 1);
+        s[j]
     }
 
     /// Readings in row `r`.
     pub fn count(&self, r: usize) -> u32 {
-        self.row_slice(r)[self.bins]
+        self.cum[self.start[r + 1] - 1]
     }
 
     /// Readings of row `r` with inverse depth in (`w_lo`, `w_hi`) and readings farther
     /// than the band (w ≤ `w_lo`), to the resolution of [`BIN_W`].
     pub fn band(&self, r: usize, w_lo: f64, w_hi: f64) -> (u32, u32) {
-        let s = self.row_slice(r);
         let (lo, hi) = (self.edge(w_lo), self.edge(w_hi));
-        let beyond = s[lo];
-        (s[hi.max(lo)] - beyond, beyond)
+        let beyond = self.below(r, lo);
+        (self.below(r, hi.max(lo)) - beyond, beyond)
     }
 
     /// The depth (mm, bin centre) below which all but the farthest `drop` readings of row
@@ -116,15 +144,39 @@ impl RowProfile {
     /// more than `drop` readings.
     pub fn envelope(&self, r: usize, drop: u32) -> u16 {
         let s = self.row_slice(r);
-        if s[self.bins] <= drop {
+        if self.count(r) <= drop {
             return 0;
         }
         // The first boundary i with more than `drop` readings below it: bin i − 1 holds
-        // the envelope reading.
-        let i = s.partition_point(|&c| c <= drop);
+        // the envelope reading (boundaries below the row's first bin count 0).
+        let i = usize::from(self.first[r]) + s.partition_point(|&c| c <= drop);
         let b = i.saturating_sub(1);
         let w = self.w0 + (b as f64 + 0.5) * BIN_W;
         (1.0 / w).round().clamp(1.0, 65535.0) as u16
+    }
+}
+
+/// Calls `f(row, depth)` for every valid reading (0 < D ≤ `max_mm`) of every `stride`-th
+/// column of `frame`, with its row of `map`.
+fn for_each_reading(
+    frame: &DepthFrame<'_>,
+    map: &RowMap,
+    max_mm: u16,
+    stride: usize,
+    mut f: impl FnMut(usize, u16),
+) {
+    let last = map.rows() - 1;
+    for v in 0..frame.height() {
+        let (start, step) = map.fixed_point_row(v);
+        let mut acc = start;
+        let st = step * stride as i64;
+        for &d in frame.row(v).iter().step_by(stride) {
+            let r = ((acc.max(0) >> 16) as usize).min(last);
+            acc += st;
+            if d != 0 && d <= max_mm {
+                f(r, d);
+            }
+        }
     }
 }
 
