@@ -210,16 +210,36 @@ impl ForwardDetector {
         } else {
             0.0
         };
-        let mut best: Option<(f64, InverseLine, RowMap)> = None;
+        // The level roll (the middle of the list) is looked at first: the floor's score
+        // there is a bound no winner falls below, which lets the line search give up
+        // hopeless lines at every other roll. The rolls are then taken in order as before
+        // (the first best one wins), so the result is the one of the plain search.
         let step = self.forward.roll_step_deg;
-        for deg in crate::roll::angles(-max, max, step) {
-            self.try_roll(frame, cfg, &sc, slopes, deg, &mut best);
+        let n = crate::roll::angles(-max, max, step).count();
+        let seed_deg = crate::roll::angles(-max, max, step).nth(n / 2);
+        let seed = seed_deg.and_then(|deg| {
+            self.roll_best(frame, cfg, &sc, slopes, deg, f64::NEG_INFINITY)
+        });
+        let bound = seed
+            .as_ref()
+            .map_or(f64::NEG_INFINITY, |(s, _, _)| s - 1e-9 * (1.0 + s.abs()));
+        let mut best: Option<(f64, InverseLine, RowMap)> = None;
+        for (i, deg) in crate::roll::angles(-max, max, step).enumerate() {
+            let found = if i == n / 2 {
+                seed
+            } else {
+                let beat = best.as_ref().map_or(bound, |b| b.0.max(bound));
+                self.roll_best(frame, cfg, &sc, slopes, deg, beat)
+            };
+            keep_better(&mut best, found);
         }
         // Halfway to the neighbours of the best roll (a second, finer look).
         if let Some(centre) = best.as_ref().map(|b| b.2.theta().to_degrees()) {
             for deg in [centre - 0.5 * step, centre + 0.5 * step] {
                 if roll && deg.abs() <= max {
-                    self.try_roll(frame, cfg, &sc, slopes, deg, &mut best);
+                    let beat = best.as_ref().map_or(bound, |b| b.0.max(bound));
+                    let found = self.roll_best(frame, cfg, &sc, slopes, deg, beat);
+                    keep_better(&mut best, found);
                 }
             }
         }
@@ -313,36 +333,33 @@ impl ForwardDetector {
         r
     }
 
-    /// The best line at roll `deg` (degrees); replaces `best` (score, line, rows) when it
-    /// scores higher.
-    fn try_roll(
+    /// The best line at roll `deg` (degrees) with its score and rows, if one scores above
+    /// `beat`.
+    fn roll_best(
         &mut self,
         frame: &DepthFrame<'_>,
         cfg: &DetectorConfig,
         sc: &Scoring,
         slopes: SlopeRange,
         deg: f64,
-        best: &mut Option<(f64, InverseLine, RowMap)>,
-    ) {
+        beat: f64,
+    ) -> Option<(f64, InverseLine, RowMap)> {
         let (w, h) = (frame.width(), frame.height());
         let k = frame.intrinsics();
         let map = RowMap::new(deg.to_radians(), false, w, h, k.cx, k.cy);
         self.profile
             .load(frame, &map, cfg.max_depth_mm, self.forward.search_stride);
         self.envelope(cfg);
-        let found = self.search.best(
-            &self.filtered,
-            &self.profile,
-            sc,
-            slopes,
-            self.forward.candidate_rows,
-            best.as_ref().map_or(f64::NEG_INFINITY, |b| b.0),
-        );
-        if let Some((line, s)) = found {
-            if best.as_ref().is_none_or(|(bs, _, _)| s > *bs) {
-                *best = Some((s, line, map));
-            }
-        }
+        self.search
+            .best(
+                &self.filtered,
+                &self.profile,
+                sc,
+                slopes,
+                self.forward.candidate_rows,
+                beat,
+            )
+            .map(|(line, s)| (s, line, map))
     }
 
     /// The median-filtered envelope of the loaded profile: per row the reading below which
@@ -367,6 +384,15 @@ impl ForwardDetector {
             cfg.median_window,
             &mut self.filtered[..rows],
         );
+    }
+}
+
+/// Replaces `best` by `found` when `found` scores higher (the first of equal scores stays).
+fn keep_better(best: &mut Option<(f64, InverseLine, RowMap)>, found: Option<(f64, InverseLine, RowMap)>) {
+    if let Some(f) = found {
+        if best.as_ref().is_none_or(|b| f.0 > b.0) {
+            *best = Some(f);
+        }
     }
 }
 
