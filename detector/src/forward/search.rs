@@ -76,7 +76,19 @@ fn score_upto(
     rest: &[f64],
 ) -> Option<f64> {
     let mut s = 0.0;
-    for r in 0..profile.rows() {
+    // With b > 0 the rows above the one where the line comes into range count nothing:
+    // start a row before it (the test below still decides each row).
+    let first = if line.b > 0.0 {
+        let r0 = (1.0 / f64::from(sc.max_mm.max(1)) - line.a) / line.b;
+        if r0.is_finite() {
+            (r0.floor().max(1.0) - 1.0).min(profile.rows() as f64) as usize
+        } else {
+            0
+        }
+    } else {
+        0
+    };
+    for r in first..profile.rows() {
         if let Some(&left) = rest.get(r) {
             if s + left <= floor {
                 return None;
