@@ -217,9 +217,8 @@ impl ForwardDetector {
         let step = self.forward.roll_step_deg;
         let n = crate::roll::angles(-max, max, step).count();
         let seed_deg = crate::roll::angles(-max, max, step).nth(n / 2);
-        let seed = seed_deg.and_then(|deg| {
-            self.roll_best(frame, cfg, &sc, slopes, deg, f64::NEG_INFINITY)
-        });
+        let seed = seed_deg
+            .and_then(|deg| self.roll_best(frame, cfg, &sc, slopes, deg, f64::NEG_INFINITY));
         let bound = seed
             .as_ref()
             .map_or(f64::NEG_INFINITY, |(s, _, _)| s - 1e-9 * (1.0 + s.abs()));
@@ -388,7 +387,10 @@ impl ForwardDetector {
 }
 
 /// Replaces `best` by `found` when `found` scores higher (the first of equal scores stays).
-fn keep_better(best: &mut Option<(f64, InverseLine, RowMap)>, found: Option<(f64, InverseLine, RowMap)>) {
+fn keep_better(
+    best: &mut Option<(f64, InverseLine, RowMap)>,
+    found: Option<(f64, InverseLine, RowMap)>,
+) {
     if let Some(f) = found {
         if best.as_ref().is_none_or(|b| f.0 > b.0) {
             *best = Some(f);

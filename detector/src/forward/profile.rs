@@ -122,7 +122,9 @@ impl RowProfile {
     /// Readings of row `r` in bins below boundary `e`.
     fn below(&self, r: usize, e: usize) -> u32 {
         let s = self.row_slice(r);
-        let j = e.saturating_sub(usize::from(self.first[r])).min(s.len() - 1);
+        let j = e
+            .saturating_sub(usize::from(self.first[r]))
+            .min(s.len() - 1);
         s[j]
     }
 
@@ -199,5 +201,49 @@ mod tests {
         assert!((f64::from(p.envelope(0, 0)) - 4000.0).abs() < 4000.0 * 4000.0 * BIN_W);
         assert!((f64::from(p.envelope(0, 1)) - 2000.0).abs() < 2000.0 * 2000.0 * BIN_W);
         assert_eq!(p.envelope(0, 6), 0);
+    }
+
+    proptest::proptest! {
+        /// The compact rows hold the counts of a full histogram per row: every band and
+        /// envelope query equals a count over the row's readings.
+        #[test]
+        fn compact_rows_count_like_a_full_histogram(
+            data in proptest::collection::vec(0u16..7000, 24 * 12),
+            deg in -20.0f64..20.0,
+            stride in 1usize..3,
+            w_lo in 1e-4f64..4e-3,
+            width in 0.0f64..1e-3,
+            drop in 0u32..6,
+        ) {
+            let (w, h) = (24usize, 12usize);
+            let k = Intrinsics::kinect_scaled(w, h);
+            let f = DepthFrame::new(&data, w, h, k).unwrap();
+            let map = RowMap::new(deg.to_radians(), false, w, h, k.cx, k.cy);
+            let mut p = RowProfile::default();
+            p.load(&f, &map, 5000, stride);
+            let mut bins: Vec<Vec<usize>> = vec![Vec::new(); p.rows()];
+            for_each_reading(&f, &map, 5000, stride, |r, d| {
+                bins[r].push(usize::from(p.lut[usize::from(d)]));
+            });
+            let (lo, hi) = (p.edge(w_lo), p.edge(w_lo + width));
+            for (r, b) in bins.iter().enumerate() {
+                let below = |e: usize| b.iter().filter(|&&x| x < e).count() as u32;
+                proptest::prop_assert_eq!(p.count(r), b.len() as u32);
+                let beyond = below(lo);
+                proptest::prop_assert_eq!(
+                    p.band(r, w_lo, w_lo + width),
+                    (below(hi.max(lo)) - beyond, beyond)
+                );
+                let mut sorted = b.clone();
+                sorted.sort_unstable();
+                let expected = if b.len() as u32 <= drop {
+                    0
+                } else {
+                    let bin = sorted[drop as usize];
+                    (1.0 / (p.w0 + (bin as f64 + 0.5) * BIN_W)).round() as u16
+                };
+                proptest::prop_assert_eq!(p.envelope(r, drop), expected);
+            }
+        }
     }
 }

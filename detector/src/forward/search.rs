@@ -167,3 +167,58 @@ impl LineSearch {
         best
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Threshold;
+    use crate::frame::{DepthFrame, Intrinsics};
+    use crate::rotate::RowMap;
+
+    proptest::proptest! {
+        /// Giving up hopeless lines changes nothing: the search finds the line (and score) of
+        /// trying every pair in full, and with a bar to beat it finds that line only when it
+        /// clears the bar.
+        #[test]
+        fn the_search_that_gives_up_finds_the_full_search_s_line(
+            data in proptest::collection::vec(0u16..6000, 32 * 24),
+            beyond_weight in 0.0f64..2.0,
+            bar in 0.0f64..1.2,
+        ) {
+            let (w, h) = (32usize, 24usize);
+            let k = Intrinsics::kinect_scaled(w, h);
+            let f = DepthFrame::new(&data, w, h, k).unwrap();
+            let map = RowMap::identity(w, h);
+            let mut p = RowProfile::default();
+            p.load(&f, &map, 5000, 1);
+            let env: Vec<f64> = (0..p.rows()).map(|r| f64::from(p.envelope(r, 0))).collect();
+            let sc = Scoring { threshold: Threshold::default(), max_mm: 5000, beyond_weight };
+            let slopes = SlopeRange { min: 0.0, max: 1.0 };
+            // Every pair in full, the first best kept.
+            let rows: Vec<usize> = (0..env.len()).filter(|&r| env[r] > 0.0).collect();
+            let mut full: Option<(InverseLine, f64)> = None;
+            for (i, &ra) in rows.iter().enumerate() {
+                for &rb in &rows[i + 1..] {
+                    let (wa, wb) = (1.0 / env[ra], 1.0 / env[rb]);
+                    let b = (wb - wa) / (rb as f64 - ra as f64);
+                    if !slopes.contains(b) {
+                        continue;
+                    }
+                    let line = InverseLine { a: wa - b * ra as f64, b };
+                    let s = score(&line, &p, &sc);
+                    if full.is_none_or(|(_, bs)| s > bs) {
+                        full = Some((line, s));
+                    }
+                }
+            }
+            let mut search = LineSearch::default();
+            let found = search.best(&env, &p, &sc, slopes, env.len(), f64::NEG_INFINITY);
+            proptest::prop_assert_eq!(found, full);
+            if let Some((_, s)) = full {
+                let beat = s * bar;
+                let found = search.best(&env, &p, &sc, slopes, env.len(), beat);
+                proptest::prop_assert_eq!(found, full.filter(|(_, s)| *s > beat));
+            }
+        }
+    }
+}
