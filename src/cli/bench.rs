@@ -317,6 +317,25 @@ fn detector_fps(method: detector::Method) -> anyhow::Result<f64> {
     Ok(n as f64 / start.elapsed().as_secs_f64())
 }
 
+/// Frames per second of the forward-view model ([`detector::forward`]) with its roll search
+/// on the 640×480 Kinect-noised forward room rolled 10° (floor, wall, boxes, a chair), the
+/// detector reused frame to frame.
+fn forward_fps() -> anyhow::Result<f64> {
+    let scene = detector::scenes::forward_room(10.0);
+    let frame = scene.scene.render_kinect(640, 480, 1);
+    let view = detector::DepthFrame::new(&frame.depth, 640, 480, frame.intrinsics)
+        .map_err(|e| anyhow::anyhow!("frame: {e}"))?;
+    let cfg = detector::DetectorConfig::default();
+    let mut det =
+        detector::forward::ForwardDetector::new(detector::forward::ForwardConfig::default());
+    let n = 20;
+    let start = Instant::now();
+    for _ in 0..n {
+        std::hint::black_box(det.detect(&view, &cfg, true));
+    }
+    Ok(n as f64 / start.elapsed().as_secs_f64())
+}
+
 fn figure(
     name: &str,
     value: f64,
@@ -473,6 +492,15 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
             "640×480, one thread",
         ));
     }
+    let fps = measure(r, forward_fps)?;
+    figures.push(figure(
+        "detector forward model with roll search",
+        fps,
+        "frames/s",
+        Some(60.0),
+        true,
+        "640×480 forward room rolled 10°, one thread (`eval --method a3`)",
+    ));
     Ok(BenchReport {
         machine: machine(),
         landsim_version: env!("CARGO_PKG_VERSION").to_string(),
