@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what the tests need when it is missing: the Vulkan software adapter (lavapipe) for
-# the wgpu depth renderer, Python's pymavlink for the MAVLink client tests, and the Rust
+# the wgpu depth renderer, the ground-station clients the MAVLink tests fly with (pymavlink,
+# MAVSDK's `mavsdk` — the native core, no server binary — and MAVProxy), and the Rust
 # components used by the checks. Safe to run repeatedly.
 set -euo pipefail
 
@@ -15,10 +16,15 @@ if [ ${#need_apt[@]} -gt 0 ]; then
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need_apt[@]}" >/dev/null
 fi
 
-if ! python3 -c 'import pymavlink' 2>/dev/null; then
-    echo "== installing pymavlink"
-    python3 -m pip install --quiet pymavlink
-fi
+# python module -> pip package
+for pair in pymavlink:pymavlink mavsdk:mavsdk MAVProxy:MAVProxy; do
+    module=${pair%%:*}
+    package=${pair##*:}
+    if ! python3 -c "import $module" 2>/dev/null; then
+        echo "== installing $package"
+        python3 -m pip install --quiet "$package"
+    fi
+done
 
 for component in rustfmt clippy; do
     if ! rustup component list --installed 2>/dev/null | grep -q "^$component"; then

@@ -78,7 +78,7 @@ fn roll_step_in_stabilize() {
     let step = 10f64.to_radians();
     f.ap.set_pilot_input(PilotInput {
         roll: 10.0 / 30.0, // full stick = ANGLE_MAX (30°)
-        ..PilotInput::default()
+        ..PilotInput::CENTRED
     });
     let t0 = f.t();
     let r0 = euler(f.plant.truth().attitude).x;
@@ -110,7 +110,7 @@ fn altitude_step_in_alt_hold() {
     let z0 = f.plant.truth().position_m.z;
     f.ap.set_pilot_input(PilotInput {
         throttle: 1.0,
-        ..PilotInput::default()
+        ..PilotInput::CENTRED
     });
     let t0 = f.t();
     let mut vlog = Vec::new();
@@ -180,17 +180,18 @@ fn prearm_refuses_with_a_reason() {
     assert!(f.ap.set_mode(Mode::Guided).is_err());
     f.tick(); // collects the STATUSTEXTs
     assert!(f.texts().iter().any(|t| t.contains("requires position")));
-    // STABILIZE with the throttle stick at mid: "Arm: Throttle too high"
+    // STABILIZE with the throttle stick at mid: "Arm: Throttle too high", an arming check
+    // that is not part of the pre-arm bit (ArduCopter's arm_checks)
+    f.ap.set_pilot_input(PilotInput::CENTRED);
+    assert_eq!(f.ap.status().prearm_failure, None);
     let err = f.ap.arm(false).unwrap_err();
     assert_eq!(err, "Arm: Throttle too high");
     assert!(!f.ap.armed());
     f.tick();
     assert!(f.texts().iter().any(|t| t == "Arm: Throttle too high"));
-    // throttle down: armable; but not with the pack below BATT_ARM_VOLT
-    f.ap.set_pilot_input(PilotInput {
-        throttle: 0.0,
-        ..PilotInput::default()
-    });
+    // throttle down (the SITL receiver's default): armable; but not with the pack below
+    // BATT_ARM_VOLT
+    f.ap.set_pilot_input(PilotInput::CENTRED);
     assert_eq!(f.ap.status().prearm_failure, None);
     f.ap.set_param("BATT_ARM_VOLT", 13.0).unwrap();
     let err = f.ap.arm(false).unwrap_err();

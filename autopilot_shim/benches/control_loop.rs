@@ -17,10 +17,10 @@ fn bench_update(c: &mut Criterion) {
     }
     ap.set_pilot_input(PilotInput {
         throttle: 0.0,
-        ..PilotInput::default()
+        ..PilotInput::CENTRED
     });
     let _ = ap.arm(false);
-    ap.set_pilot_input(PilotInput::default());
+    ap.set_pilot_input(PilotInput::CENTRED);
     c.bench_function("autopilot_update_stabilize", |b| {
         b.iter(|| {
             t += 2500;

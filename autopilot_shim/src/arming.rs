@@ -1,5 +1,15 @@
-//! Pre-arm checks: each failure refuses arming with ArduCopter-style text
-//! ("PreArm: …" / "Arm: …"). `ARMING_CHECK = 0` or a forced arm (21196) skips them.
+//! Arming checks in ArduCopter's two stages, each failure refusing arming with
+//! ArduCopter-style text:
+//!
+//! * [`prearm_check`] ("PreArm: …"): the state of the vehicle (AHRS, position, battery,
+//!   level, still). ArduCopter runs these continuously while disarmed; their result is the
+//!   MAV_SYS_STATUS_PREARM_CHECK health bit a ground station shows as "Ready to fly".
+//! * [`arm_check`] ("Arm: …"): what is checked only when arming is asked for — the mode
+//!   allows arming, the throttle is low in a manual-throttle mode (AP_Arming_Copter's
+//!   `arm_checks`). They are not part of the pre-arm bit.
+//!
+//! `ARMING_CHECK = 0` skips all but the mode check; a forced arm (21196) skips both stages
+//! except the mode check.
 
 use crate::control::attitude::euler;
 use crate::estimator::Estimate;
@@ -26,11 +36,8 @@ pub struct ArmingInputs<'a> {
     pub battery_failsafe: bool,
 }
 
-/// Run the checks; `Err` carries the STATUSTEXT reason.
+/// The pre-arm checks (the pre-arm health bit); `Err` carries the STATUSTEXT reason.
 pub fn prearm_check(i: &ArmingInputs) -> Result<(), String> {
-    if !i.mode.armable() {
-        return Err(format!("Arm: Mode {} not armable", i.mode.name()));
-    }
     if i.p.v(P::ARMING_CHECK) < 0.5 {
         return Ok(());
     }
@@ -62,8 +69,28 @@ pub fn prearm_check(i: &ArmingInputs) -> Result<(), String> {
     if i.est.gyro.length() > ARM_MAX_GYRO_RPS {
         return Err("PreArm: Vehicle moving (gyro)".into());
     }
+    Ok(())
+}
+
+/// The checks made when arming is asked for, after [`prearm_check`]: the mode allows
+/// arming (always checked) and, in STABILIZE (manual throttle), the throttle is low.
+pub fn arm_check(i: &ArmingInputs) -> Result<(), String> {
+    mode_check(i.mode, i.p)?;
+    if i.p.v(P::ARMING_CHECK) < 0.5 {
+        return Ok(());
+    }
     if i.mode == Mode::Stabilize && i.pilot.throttle > 0.05 {
         return Err("Arm: Throttle too high".into());
     }
     Ok(())
+}
+
+/// Whether `mode` allows arming ("Arm: Mode … not armable"); AUTO does with `AUTO_OPTIONS`
+/// bit 0 (ArduCopter's "allow arming").
+pub fn mode_check(mode: Mode, p: &Params) -> Result<(), String> {
+    if mode.armable() || (mode == Mode::Auto && (p.v(P::AUTO_OPTIONS) as u32) & 1 != 0) {
+        Ok(())
+    } else {
+        Err(format!("Arm: Mode {} not armable", mode.name()))
+    }
 }

@@ -3,7 +3,7 @@
 use ::mavlink::dialects::ardupilotmega::MavMessage;
 use glam::{DQuat, DVec3};
 
-use crate::arming::{prearm_check, ArmingInputs};
+use crate::arming::{arm_check, mode_check, prearm_check, ArmingInputs};
 use crate::control::attitude::{euler, AttitudeConfig, AttitudeController};
 use crate::control::mixer::{mix, MixFactors, MixLimits, ThrustCurve};
 use crate::estimator::{Estimate, Estimator};
@@ -11,8 +11,10 @@ use crate::failsafe::{Failsafe, FailsafeAction, FailsafeInputs, FailsafeState};
 use crate::hal::{MotorOutputs, SensorInput};
 use crate::land_detector::{LandDetector, LandInputs};
 use crate::mavlink::{self as link, Severity};
+use crate::mission::{Command, Mission, MissionItem};
 use crate::modes::{
-    Controllers, Ctx, GuidedTarget, Mode, ModeState, PilotInput, RtlStage, YawDemand,
+    AutoEvent, AutoIo, Controllers, Ctx, GuidedTarget, Mode, ModeState, PilotInput, RtlStage,
+    YawDemand,
 };
 use crate::params::{ParamError, Params, P};
 
@@ -64,7 +66,8 @@ pub struct Status {
     pub rangefinder_alt: Option<f64>,
     /// Position estimate usable.
     pub position_ok: bool,
-    /// Home (set at arming), m.
+    /// Home, m: set where the vehicle is when the position estimate first becomes usable
+    /// (as ArduCopter sets it with the EKF origin) and again at arming.
     pub home: Option<DVec3>,
     /// Position the mode steers to (components may be NaN where not controlled).
     pub target_position: Option<DVec3>,
@@ -84,7 +87,14 @@ pub struct Status {
     pub motors: MotorOutputs,
     /// Learned hover thrust.
     pub hover_throttle: f64,
-    /// `None` if the pre-arm checks pass now, else the reason they fail.
+    /// Pilot sticks in use (RC input or override).
+    pub pilot: PilotInput,
+    /// The mission's current item (0: no mission).
+    pub mission_current: u16,
+    /// Mission items including home (item 0).
+    pub mission_count: u16,
+    /// `None` if the pre-arm checks pass now, else the reason they fail (the checks made
+    /// only at arming — mode, throttle — are not among them, as in ArduCopter).
     pub prearm_failure: Option<String>,
 }
 
@@ -117,6 +127,8 @@ pub struct Autopilot {
     battery: (f64, f64, f64),
     motors: MotorOutputs,
     flying: bool,
+    mission: Mission,
+    auto_armed: bool,
 }
 
 fn check_params(p: &Params) -> Result<(), AutopilotError> {
@@ -209,6 +221,8 @@ impl Autopilot {
             battery: (0.0, 0.0, 0.0),
             motors: [0.0; 4],
             flying: false,
+            mission: Mission::new(),
+            auto_armed: false,
         })
     }
 
@@ -322,16 +336,16 @@ impl Autopilot {
         self.fs.battery_voltage().unwrap_or(self.battery.0)
     }
 
-    fn prearm(&self, mode: Mode) -> Result<(), String> {
-        prearm_check(&ArmingInputs {
+    fn arming_inputs(&self) -> ArmingInputs<'_> {
+        ArmingInputs {
             p: &self.params,
             est: &self.estimate,
-            mode,
+            mode: self.mode,
             pilot: self.pilot,
             battery_v: self.battery_v(),
             battery_failsafe: self.fs.is_active(Failsafe::BatteryLow)
                 || self.fs.is_active(Failsafe::BatteryCritical),
-        })
+        }
     }
 
     /// Arm (recording home), running the pre-arm checks unless `force`.
@@ -340,13 +354,10 @@ impl Autopilot {
             return Ok(());
         }
         let check = if force {
-            if self.mode.armable() {
-                Ok(())
-            } else {
-                Err(format!("Arm: Mode {} not armable", self.mode.name()))
-            }
+            mode_check(self.mode, &self.params)
         } else {
-            self.prearm(self.mode)
+            let inputs = self.arming_inputs();
+            prearm_check(&inputs).and_then(|()| arm_check(&inputs))
         };
         if let Err(why) = check {
             self.say(Severity::Critical, &why);
@@ -375,6 +386,7 @@ impl Autopilot {
         }
         self.armed = false;
         self.flying = false;
+        self.auto_armed = false;
         self.fs.on_disarm();
         self.motors = [0.0; 4];
         self.say(Severity::Info, &format!("Disarming motors: {reason}"));
@@ -387,8 +399,15 @@ impl Autopilot {
             this.say(Severity::Warning, &e.to_string());
             Err(e)
         };
-        if mode == Mode::Auto {
+        if mode == Mode::Auto && self.mission.is_empty() {
             return fail(self, ModeChangeError::Refused(mode, "no mission loaded"));
+        }
+        if mode == Mode::Auto
+            && self.armed
+            && self.land.landed()
+            && !matches!(self.mission.first_nav(), Some(Command::Takeoff { .. }))
+        {
+            return fail(self, ModeChangeError::Refused(mode, "Missing Takeoff Cmd"));
         }
         if mode.requires_position() && !self.estimate.position_ok {
             return fail(self, ModeChangeError::NeedsPosition(mode));
@@ -437,6 +456,8 @@ impl Autopilot {
         if let ModeState::Guided(g) = &mut self.state {
             g.start_takeoff(&ctx, home_z + alt_m);
         }
+        // a GUIDED takeoff lets AUTO leave the ground too (ArduCopter's do_user_takeoff)
+        self.auto_armed = true;
         self.say(Severity::Info, &format!("Takeoff to {alt_m:.1} m"));
         Ok(())
     }
@@ -463,6 +484,117 @@ impl Autopilot {
         }
     }
 
+    /// Home, once set.
+    pub fn home(&self) -> Option<DVec3> {
+        self.home
+    }
+
+    /// The stored mission.
+    pub fn mission(&self) -> &Mission {
+        &self.mission
+    }
+
+    /// Replaces the mission (items 1…n). Flying AUTO, the new mission starts from its
+    /// first item, as ArduPilot restarts a mission replaced under it.
+    pub fn replace_mission(&mut self, items: Vec<MissionItem>) -> Result<(), String> {
+        if items.len() > crate::mission::MAX_ITEMS {
+            return Err(format!(
+                "Mission: {} items, at most {}",
+                items.len(),
+                crate::mission::MAX_ITEMS
+            ));
+        }
+        self.mission.replace(items);
+        if self.mode == Mode::Auto {
+            self.restart_auto();
+        }
+        Ok(())
+    }
+
+    /// Clears the mission; refused while AUTO flies it.
+    pub fn clear_mission(&mut self) -> Result<(), String> {
+        if self.mode == Mode::Auto && self.armed {
+            let why = "Mission: cannot clear while AUTO flies it".to_string();
+            self.say(Severity::Warning, &why);
+            return Err(why);
+        }
+        self.mission.clear();
+        Ok(())
+    }
+
+    /// Makes item `seq` current (MISSION_SET_CURRENT); in AUTO the vehicle goes there now.
+    pub fn set_mission_current(&mut self, seq: u16) -> bool {
+        if !self.mission.set_current(seq) {
+            return false;
+        }
+        if self.mode == Mode::Auto {
+            self.restart_auto();
+        }
+        true
+    }
+
+    fn restart_auto(&mut self) {
+        let est = self.estimate;
+        self.state = ModeState::enter(Mode::Auto, &self.ctx(&est, 1.0 / 400.0));
+    }
+
+    /// MAV_CMD_DO_LAND_START: AUTO from the mission's DO_LAND_START item.
+    pub fn land_start(&mut self) -> Result<(), String> {
+        let Some(seq) = self.mission.land_start() else {
+            let why = "DO_LAND_START: no landing sequence in the mission".to_string();
+            self.say(Severity::Warning, &why);
+            return Err(why);
+        };
+        self.mission.set_current(seq);
+        if self.mode == Mode::Auto {
+            self.restart_auto();
+            Ok(())
+        } else {
+            self.set_mode(Mode::Auto).map_err(|e| e.to_string())
+        }
+    }
+
+    /// MAV_CMD_DO_CHANGE_SPEED: horizontal speed of GUIDED and AUTO legs, m/s (> 0).
+    pub fn change_speed(&mut self, speed_mps: f64) -> Result<(), String> {
+        if !(speed_mps.is_finite() && speed_mps > 0.0) {
+            return Err(format!("Change speed: bad speed {speed_mps}"));
+        }
+        let cms = (speed_mps * 100.0).clamp(P::WPNAV_SPEED.info().min, P::WPNAV_SPEED.info().max);
+        match &mut self.state {
+            ModeState::Guided(g) => g.set_speed_cms(cms),
+            ModeState::Auto(a) => a.set_speed_cms(cms),
+            _ => {
+                return Err(format!(
+                    "Change speed: not in GUIDED or AUTO (mode {})",
+                    self.mode.name()
+                ))
+            }
+        }
+        Ok(())
+    }
+
+    /// MAV_CMD_CONDITION_YAW in GUIDED or AUTO: hold `yaw` (ENU rad).
+    pub fn condition_yaw(&mut self, yaw: f64) -> Result<(), String> {
+        if !yaw.is_finite() {
+            return Err("Condition yaw: bad angle".into());
+        }
+        match &mut self.state {
+            ModeState::Guided(g) => {
+                let t = g.target();
+                g.set_target(t, Some(YawDemand::Heading(yaw)));
+                Ok(())
+            }
+            ModeState::Auto(a) => {
+                a.set_heading(yaw);
+                Ok(())
+            }
+            _ => Err(format!(
+                "Condition yaw: not in GUIDED or AUTO (mode {})",
+                self.mode.name()
+            )),
+        }
+    }
+
     /// Snapshot for reports, tests and telemetry.
     pub fn status(&self) -> Status {
         let e = &self.estimate;
@@ -476,6 +608,8 @@ impl Autopilot {
                 ModeState::Land(_) => LandedState::Landing,
                 ModeState::Rtl(r) if matches!(r.stage(), RtlStage::Land(_)) => LandedState::Landing,
                 ModeState::Guided(g) if g.taking_off() => LandedState::Takeoff,
+                ModeState::Auto(a) if a.landing() => LandedState::Landing,
+                ModeState::Auto(a) if a.taking_off() => LandedState::Takeoff,
                 _ => LandedState::InAir,
             }
         };
@@ -504,7 +638,10 @@ impl Autopilot {
                 .then(|| (100.0 * (1.0 - self.battery.2 / cap)).clamp(0.0, 100.0)),
             motors: self.motors,
             hover_throttle: self.hover,
-            prearm_failure: self.prearm(self.mode).err(),
+            pilot: self.pilot,
+            mission_current: self.mission.current(),
+            mission_count: u16::try_from(self.mission.len() + 1).unwrap_or(u16::MAX),
+            prearm_failure: prearm_check(&self.arming_inputs()).err(),
         }
     }
 
@@ -524,6 +661,16 @@ impl Autopilot {
         );
         self.est.update(&self.params, input, dt);
         self.estimate = self.est.estimate();
+        if !self.armed && self.home.is_none() && self.estimate.position_ok {
+            // ArduCopter sets the EKF origin and home once the position estimate is good
+            self.home = Some(self.estimate.position);
+        }
+        if self.armed
+            && !self.auto_armed
+            && (self.pilot.throttle > 0.0 || (self.params.v(P::AUTO_OPTIONS) as u32) & 2 != 0)
+        {
+            self.auto_armed = true;
+        }
         self.heartbeat();
         self.failsafes(dt);
         self.motors = if self.armed {
@@ -595,7 +742,16 @@ impl Autopilot {
         let est = self.estimate;
         let parts = self.ctx_parts();
         let ctx = make_ctx(&self.params, &est, dt, parts);
-        let demand = self.state.run(&ctx, &mut self.ctl);
+        let mut io = AutoIo {
+            mission: &mut self.mission,
+            auto_armed: self.auto_armed,
+            events: Vec::new(),
+        };
+        let demand = self.state.run(&ctx, &mut self.ctl, &mut io);
+        let events = io.events;
+        for e in events {
+            self.auto_event(e);
+        }
         let lift = self.curve.lift_scale(self.battery_v());
         let spin_arm = self.params.v(P::MOT_SPIN_ARM);
         if demand.ground_idle {
@@ -609,7 +765,8 @@ impl Autopilot {
                 ..MixLimits::default()
             };
             let since = *self.idle_since_us.get_or_insert(self.now_us);
-            let landing_mode = matches!(self.mode, Mode::Land | Mode::Rtl);
+            let landing_mode = matches!(self.mode, Mode::Land | Mode::Rtl)
+                || matches!(&self.state, ModeState::Auto(a) if a.landing());
             let delay = self.params.v(P::DISARM_DELAY);
             let idle_s = self.now_us.saturating_sub(since) as f64 * 1e-6;
             if landing_mode {
@@ -664,6 +821,23 @@ impl Autopilot {
         }
         self.learn_hover(demand.throttle, dt);
         thrust.map(|t| self.curve.actuator(t, lift))
+    }
+
+    fn auto_event(&mut self, e: AutoEvent) {
+        use ::mavlink::dialects::ardupilotmega::MISSION_ITEM_REACHED_DATA;
+        match e {
+            AutoEvent::Reached(seq) => {
+                self.outgoing.push(MavMessage::MISSION_ITEM_REACHED(
+                    MISSION_ITEM_REACHED_DATA { seq },
+                ));
+                self.say(Severity::Info, &format!("Reached command #{seq}"));
+            }
+            AutoEvent::Current(_) => {
+                self.outgoing
+                    .push(crate::mission::protocol::mission_current(self));
+            }
+            AutoEvent::Complete => self.say(Severity::Info, "Mission complete"),
+        }
     }
 
     fn learn_hover(&mut self, throttle: f64, dt: f64) {

@@ -25,6 +25,7 @@ pub mod failsafe;
 pub mod hal;
 pub mod land_detector;
 pub mod mavlink;
+pub mod mission;
 pub mod modes;
 pub mod params;
 pub mod transport;

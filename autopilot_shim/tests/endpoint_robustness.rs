@@ -226,12 +226,13 @@ fn rc_throttle_override_climbs_in_alt_hold_and_lapses_after_three_seconds() {
     // PILOT_SPEED_UP 250 cm/s; after 2 s at PILOT_ACCEL_Z 2.5 m/s² the climb is near it
     assert!(climbing > 1.5, "climb {climbing} m/s with full throttle");
     assert!(ep.rc_override().active());
-    // no more overrides: released at 3 s, sticks back to mid = hold altitude
-    let settled = vz_at(&mut rig, &mut ep, 4.0);
+    // no more overrides: released at 3 s, back to the SITL receiver's throttle low, so
+    // ALT_HOLD descends (as SITL without `rc 3 1500`)
+    let after = vz_at(&mut rig, &mut ep, 2.0);
     assert!(!ep.rc_override().active(), "override lapsed");
     assert!(
-        settled.abs() < 0.3,
-        "holding altitude again, v_z {settled} m/s"
+        after < -0.5,
+        "descending with the throttle low, v_z {after} m/s"
     );
     assert!(texts.iter().any(|t| t.contains("RC override timed out")));
 }

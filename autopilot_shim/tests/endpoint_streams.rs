@@ -100,7 +100,11 @@ fn default_rates_are_four_hertz_for_position_and_one_hertz_for_status() {
         1.0,
         "HEARTBEAT (from the autopilot)",
     );
-    assert_eq!(count(&msgs, 242), 0, "no HOME_POSITION before home is set");
+    // home is set once the position estimate is good, before arming (as ArduCopter)
+    assert!(
+        count(&msgs, 242) >= 3,
+        "HOME_POSITION at 0.5 Hz before arming"
+    );
 }
 
 #[test]
@@ -216,11 +220,16 @@ fn request_message_answers_once_with_ack_first() {
     let r = ep.handle(&mut rig.ap, &GCS, &cmd(req, 0.0, 0.0));
     assert!(matches!(&r[1], MavMessage::HEARTBEAT(h) if h.custom_mode == 0));
     let r = ep.handle(&mut rig.ap, &GCS, &cmd(req, 242.0, 0.0));
-    assert_eq!(r.len(), 1);
     assert_eq!(
         ack_of(&r).1,
-        MavResult::MAV_RESULT_FAILED,
-        "no home before arming"
+        MavResult::MAV_RESULT_ACCEPTED,
+        "home is set before arming, once the position is good"
+    );
+    assert!(matches!(&r[1], MavMessage::HOME_POSITION(_)));
+    let r = ep.handle(&mut rig.ap, &GCS, &cmd(req, 132.0, 0.0));
+    assert!(
+        matches!(&r[1], MavMessage::DISTANCE_SENSOR(d) if d.current_distance == d.min_distance),
+        "DISTANCE_SENSOR on the ground: below the rangefinder's minimum"
     );
     let r = ep.handle(&mut rig.ap, &GCS, &cmd(req, f32::NAN, 0.0));
     assert_eq!(ack_of(&r).1, MavResult::MAV_RESULT_DENIED);

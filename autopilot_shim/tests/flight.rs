@@ -14,6 +14,8 @@ const WEIGHT_PER_ROTOR_N: f64 = 2.4 * 9.81 / 4.0;
 fn hovering(cfg: QuadConfig, alt: f64, secs: f64) -> Rig {
     let mut rig = Rig::new(cfg);
     rig.guided_takeoff(alt);
+    // a pilot holding the sticks centred (ALT_HOLD/LOITER then hold altitude)
+    rig.ap.set_pilot_input(PilotInput::CENTRED);
     rig.run_for(secs);
     rig
 }
@@ -67,13 +69,13 @@ fn rise_and_overshoot(samples: &[(f64, f64)], y0: f64, y1: f64) -> (f64, f64) {
 #[test]
 fn roll_step_in_stabilize_rises_like_the_input_shaping() {
     let mut rig = hovering(QuadConfig::default(), 8.0, 20.0);
-    rig.ap.set_pilot_input(PilotInput::default());
+    rig.ap.set_pilot_input(PilotInput::CENTRED);
     rig.ap.set_mode(Mode::Stabilize).unwrap();
     rig.run_for(1.0);
     let step = 10f64.to_radians();
     rig.ap.set_pilot_input(PilotInput {
         roll: 10.0 / 30.0, // ANGLE_MAX 30° at full stick
-        ..PilotInput::default()
+        ..PilotInput::CENTRED
     });
     let t0 = rig.t();
     let r0 = rig.quad.euler().x;
@@ -114,7 +116,7 @@ fn altitude_step_in_alt_hold() {
     // full throttle stick: climb at PILOT_SPEED_UP (2.5 m/s) for 1.6 s, then centre
     rig.ap.set_pilot_input(PilotInput {
         throttle: 1.0,
-        ..PilotInput::default()
+        ..PilotInput::CENTRED
     });
     let t0 = rig.t();
     let mut vlog = Vec::new();
@@ -122,7 +124,7 @@ fn altitude_step_in_alt_hold() {
         vlog.push((r.t() - t0, r.quad.velocity().z));
         true
     });
-    rig.ap.set_pilot_input(PilotInput::default());
+    rig.ap.set_pilot_input(PilotInput::CENTRED);
     let target = rig.ap.status().target_altitude.unwrap();
     let mut zlog = Vec::new();
     rig.run(6.0, |r| {
@@ -340,12 +342,12 @@ fn loiter_flies_with_the_sticks_and_holds_where_it_stops() {
     // stick forward (heading east): fly east
     rig.ap.set_pilot_input(PilotInput {
         pitch: -0.2, // 0.2 · LOIT_SPEED (12.5 m/s) = 2.5 m/s
-        ..PilotInput::default()
+        ..PilotInput::CENTRED
     });
     rig.run_for(3.0);
     let v = rig.quad.velocity();
     assert!((v.x - 2.5).abs() < 0.4 && v.y.abs() < 0.3, "{v}");
-    rig.ap.set_pilot_input(PilotInput::default());
+    rig.ap.set_pilot_input(PilotInput::CENTRED);
     rig.run_for(5.0);
     let stop = rig.quad.position();
     rig.run_for(5.0);
@@ -358,4 +360,69 @@ fn loiter_flies_with_the_sticks_and_holds_where_it_stops() {
     // released: braking point held (within the fix noise and estimator error)
     assert!((end - stop).truncate().length() < 0.3, "{}", (end - stop));
     assert!((end.z - start.z).abs() < 0.3);
+}
+
+/// Mean |truth roll| over the last `secs` of an ALT_HOLD hover with centred sticks, after
+/// `settle` seconds, with a constant roll torque (an off-centre payload) and angle I `i`.
+fn steady_roll_under_torque(angle_i: f64) -> f64 {
+    let cfg = QuadConfig {
+        // 0.5 N·m: a 0.5 kg payload 10 cm off the roll axis
+        disturbance_torque: glam::DVec3::new(0.5, 0.0, 0.0),
+        noise: false,
+        ..QuadConfig::default()
+    };
+    let mut p = autopilot_shim::params::Params::defaults();
+    // a rate integrator that can hold only part of the torque (ArduCopter 2.9's small
+    // RATE_RLL_IMAX): the rest is left to the angle loop
+    p.set("ATC_RAT_RLL_IMAX", 0.02).unwrap();
+    p.set("ATC_ANG_RLL_I", angle_i).unwrap();
+    p.set("ATC_ANG_RLL_IMAX", 45.0).unwrap();
+    let mut rig = Rig::with_params(cfg, p);
+    rig.guided_takeoff(5.0);
+    rig.ap.set_pilot_input(PilotInput::CENTRED);
+    rig.ap.set_mode(Mode::AltHold).unwrap();
+    rig.run_for(15.0);
+    let (mut sum, mut n) = (0.0, 0.0);
+    rig.run(3.0, |r| {
+        sum += r.quad.euler().x.abs();
+        n += 1.0;
+        true
+    });
+    sum / n
+}
+
+#[test]
+fn the_angle_integrator_removes_the_steady_error_a_p_only_loop_leaves() {
+    let p_only = steady_roll_under_torque(0.0);
+    let pi = steady_roll_under_torque(2.0);
+    eprintln!(
+        "steady roll under 0.5 N·m: P-only {:.2}°, PI {:.2}°",
+        p_only.to_degrees(),
+        pi.to_degrees()
+    );
+    assert!(
+        p_only > 1f64.to_radians(),
+        "P-only leaves an error: {:.2}°",
+        p_only.to_degrees()
+    );
+    assert!(pi < 0.3 * p_only, "PI: {:.2}°", pi.to_degrees());
+    assert!(pi < 0.5f64.to_radians(), "PI: {:.2}°", pi.to_degrees());
+}
+
+#[test]
+fn an_arducopter_2_9_parm_file_loads_onto_todays_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("apm29.parm");
+    std::fs::write(
+        &path,
+        "STB_RLL_P 4.5\nSTB_RLL_I 0.5\nSTB_RLL_IMAX 800\nRATE_RLL_P 0.15\nRATE_RLL_IMAX 4500\n",
+    )
+    .unwrap();
+    let mut p = autopilot_shim::params::Params::defaults();
+    assert_eq!(p.load_parm_file(&path).unwrap(), 5);
+    assert_eq!(p.get("ATC_ANG_RLL_P"), Some(4.5));
+    assert_eq!(p.get("ATC_ANG_RLL_I"), Some(0.5));
+    assert_eq!(p.get("ATC_ANG_RLL_IMAX"), Some(8.0));
+    assert_eq!(p.get("ATC_RAT_RLL_P"), Some(0.15));
+    assert_eq!(p.get("ATC_RAT_RLL_IMAX"), Some(1.0));
 }

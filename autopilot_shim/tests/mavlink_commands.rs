@@ -38,6 +38,7 @@ fn set_mode_cmd(rig: &mut Rig, mode: f32) -> MavResult {
 fn arm_refusal_is_failed_with_a_statustext_reason() {
     let mut rig = settled_rig();
     // STABILIZE with the throttle stick at mid: ArduCopter refuses
+    rig.ap.set_pilot_input(autopilot_shim::PilotInput::CENTRED);
     let r = ack_result(&rig.command(
         MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
         [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],

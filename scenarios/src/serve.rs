@@ -112,7 +112,18 @@ impl Session {
         Ok(())
     }
 
+    /// Sends `msg` on every link (`link = None`) or on one.
     fn send(&mut self, msg: &MavMessage, stamp: u64, now: f64) -> Result<(), ServeError> {
+        self.send_on(None, msg, stamp, now)
+    }
+
+    fn send_on(
+        &mut self,
+        link: Option<usize>,
+        msg: &MavMessage,
+        stamp: u64,
+        now: f64,
+    ) -> Result<(), ServeError> {
         let header = MavHeader {
             system_id: u32::from(VEHICLE_SYSTEM_ID),
             component_id: VEHICLE_COMPONENT_ID,
@@ -129,7 +140,10 @@ impl Session {
                 text: format!("autopilot: {text}"),
             });
         }
-        let bytes = self.transports.send(header, msg)?.to_vec();
+        let bytes = match link {
+            Some(i) => self.transports.send_to(i, header, msg)?.to_vec(),
+            None => self.transports.send(header, msg)?.to_vec(),
+        };
         self.log(stamp, &bytes)
     }
 
@@ -137,14 +151,14 @@ impl Session {
     fn control_tick(&mut self, ap: &mut Autopilot, now: f64) -> Result<(), ServeError> {
         let stamp = sim_time_to_tlog_us(now);
         let time_us = (now * 1e6).round() as u64;
-        let received = self.transports.receive();
+        let received = self.transports.receive_tagged();
         for onset in self.transports.take_flood_onsets() {
             self.events.push(Event {
                 time_s: now,
                 text: onset.to_string(),
             });
         }
-        for incoming in received {
+        for (link, incoming) in received {
             match incoming {
                 Incoming::Message {
                     header,
@@ -153,7 +167,7 @@ impl Session {
                 } => {
                     self.packets += 1;
                     self.log(stamp, &raw)?;
-                    for reply in self.endpoint.handle(ap, &header, &message) {
+                    for reply in self.endpoint.handle_from(link, ap, &header, &message) {
                         self.send(&reply, stamp, now)?;
                     }
                 }
@@ -177,8 +191,14 @@ impl Session {
                 }
             }
         }
-        for msg in self.endpoint.tick(ap, time_us) {
+        let (common, streams) = self.endpoint.tick_links(ap, time_us);
+        for msg in common {
             self.send(&msg, stamp, now)?;
+        }
+        for (link, msgs) in streams.into_iter().enumerate() {
+            for msg in msgs {
+                self.send_on(Some(link), &msg, stamp, now)?;
+            }
         }
         Ok(())
     }
@@ -209,7 +229,7 @@ pub fn serve(
     };
     let mut session = Session {
         transports,
-        endpoint: VehicleEndpoint::new(options.origin),
+        endpoint: VehicleEndpoint::with_links(options.origin, options.addresses.len()),
         sequence: 0,
         packets: 0,
         tlog,

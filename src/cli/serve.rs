@@ -22,6 +22,11 @@ pub struct ServeArgs {
     /// default tcpin:127.0.0.1:5760, as ArduPilot SITL). Port 0 picks a free port.
     #[arg(long = "mavlink", value_name = "ADDR")]
     pub mavlink: Vec<String>,
+    /// Instance number, as `sim_vehicle.py -I N`: the default port moves up by 10·N
+    /// (tcpin:127.0.0.1:5760 + 10·N), so parallel servers do not collide.
+    #[arg(short = 'I', long = "instance", value_name = "N", default_value_t = 0,
+          value_parser = clap::value_parser!(u16).range(0..=i64::from(MAX_INSTANCE)))]
+    pub instance: u16,
     /// Simulated seconds per wall-clock second, 0.01 to 1000.
     #[arg(long, default_value_t = 1.0, value_parser = args::real(args::SPEEDUP))]
     pub speedup: f64,
@@ -50,6 +55,21 @@ pub struct ServeArgs {
     pub allow_unsigned: bool,
 }
 
+/// ArduPilot SITL's first TCP port (SERIAL0), the default link.
+pub const SITL_BASE_PORT: u16 = 5760;
+/// Port step between instances (`sim_vehicle.py -I`).
+pub const INSTANCE_PORT_STEP: u16 = 10;
+/// The highest `-I` whose default port still fits in 16 bits.
+pub const MAX_INSTANCE: u16 = (u16::MAX - SITL_BASE_PORT) / INSTANCE_PORT_STEP;
+
+/// The default link of instance `n` (`-I n`).
+pub fn default_address(n: u16) -> String {
+    format!(
+        "tcpin:127.0.0.1:{}",
+        SITL_BASE_PORT + INSTANCE_PORT_STEP * n.min(MAX_INSTANCE)
+    )
+}
+
 /// `--home LAT,LON,ALT`, each number in its range (as `[home]` in a scenario).
 fn parse_home(s: &str) -> Result<GeoOrigin, String> {
     let parts: Vec<&str> = s.split(',').collect();
@@ -70,7 +90,7 @@ fn parse_home(s: &str) -> Result<GeoOrigin, String> {
 pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
     let scenario = format::load_world(&args.scenario).map_err(|e| bad_input(e.to_string()))?;
     let given = if args.mavlink.is_empty() {
-        vec!["tcpin:127.0.0.1:5760".to_string()]
+        vec![default_address(args.instance)]
     } else {
         args.mavlink.clone()
     };

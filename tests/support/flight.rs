@@ -134,6 +134,6 @@ impl Flight {
 
     /// Neutral sticks.
     pub fn centre_sticks(&mut self) {
-        self.ap.set_pilot_input(PilotInput::default());
+        self.ap.set_pilot_input(PilotInput::CENTRED);
     }
 }

@@ -4,8 +4,13 @@
 //!    *target* moves towards them with a rate from [`sqrt_controller`] with gain
 //!    `1/ATC_INPUT_TC`, its change limited by `ATC_ACCEL_x_MAX`; the resulting target rate is
 //!    kept as feed-forward.
-//! 2. **Angle P**: the rotation from the estimated attitude to the target, per body axis,
-//!    goes through [`sqrt_controller`] with `ATC_ANG_xxx_P` and adds the feed-forward rate.
+//! 2. **Angle PI**: the rotation from the estimated attitude to the target, per body axis,
+//!    goes through [`sqrt_controller`] with `ATC_ANG_xxx_P` and adds the feed-forward rate
+//!    and, as the thesis's ArduCopter 2.x did (`STB_RLL_P`, `STB_RLL_I`, `STB_RLL_IMAX` —
+//!    its figure 2.14), the integral of the angle error times `ATC_ANG_xxx_I`, limited to
+//!    ±`ATC_ANG_xxx_IMAX` (deg/s of rate demand). The integrator holds while the mixer
+//!    saturates and is reset on the ground. `ATC_ANG_xxx_I` defaults to 0, ArduCopter 2.9's
+//!    `STABILIZE_ROLL_I`: the P-only loop of today's ArduCopter.
 //! 3. **Rate PID** per axis on the gyro ([`RatePid`]), outputs scaled by `ATC_TORQUE_SCL`.
 
 use glam::{DQuat, DVec3, EulerRot};
@@ -22,6 +27,10 @@ pub struct AttitudeConfig {
     pub input_tc: f64,
     /// `ATC_ANG_RLL_P`, `ATC_ANG_PIT_P`, `ATC_ANG_YAW_P`.
     pub angle_p: [f64; 3],
+    /// `ATC_ANG_RLL_I`, `ATC_ANG_PIT_I`, `ATC_ANG_YAW_I`, 1/s².
+    pub angle_i: [f64; 3],
+    /// `ATC_ANG_xxx_IMAX` in rad/s.
+    pub angle_imax: [f64; 3],
     /// `ATC_ACCEL_R/P/Y_MAX` in rad/s².
     pub accel_max: [f64; 3],
     /// `ATC_RATE_FF_ENAB`.
@@ -52,6 +61,16 @@ impl AttitudeConfig {
                 p.v(P::ATC_ANG_RLL_P),
                 p.v(P::ATC_ANG_PIT_P),
                 p.v(P::ATC_ANG_YAW_P),
+            ],
+            angle_i: [
+                p.v(P::ATC_ANG_RLL_I),
+                p.v(P::ATC_ANG_PIT_I),
+                p.v(P::ATC_ANG_YAW_I),
+            ],
+            angle_imax: [
+                p.v(P::ATC_ANG_RLL_IMAX).to_radians(),
+                p.v(P::ATC_ANG_PIT_IMAX).to_radians(),
+                p.v(P::ATC_ANG_YAW_IMAX).to_radians(),
             ],
             accel_max: [
                 cdeg(p.v(P::ATC_ACCEL_R_MAX)),
@@ -105,6 +124,8 @@ pub struct AttitudeController {
     euler_rate_target: DVec3,
     /// Last body-rate target sent to the rate loops, rad/s.
     rate_target: DVec3,
+    /// Angle-error integrator per body axis (the rate it adds), rad/s.
+    angle_integrator: DVec3,
     pids: [RatePid; 3],
 }
 
@@ -114,6 +135,7 @@ impl Default for AttitudeController {
             target: DQuat::IDENTITY,
             euler_rate_target: DVec3::ZERO,
             rate_target: DVec3::ZERO,
+            angle_integrator: DVec3::ZERO,
             pids: [RatePid::default(); 3],
         }
     }
@@ -185,9 +207,16 @@ impl AttitudeController {
         self.euler_rate_target = DVec3::ZERO;
     }
 
-    /// Decay the rate integrators (on the ground, as ArduCopter's `relax_attitude_controllers`).
+    /// Decay the rate integrators and the angle integrator (on the ground, as ArduCopter's
+    /// `relax_attitude_controllers`; 2.x reset its stabilize I on the ground too).
     pub fn relax_integrators(&mut self, factor: f64) {
         self.pids.iter_mut().for_each(|p| p.relax(factor));
+        self.angle_integrator *= factor;
+    }
+
+    /// The angle integrator's rate demand per body axis, rad/s.
+    pub fn angle_integrator(&self) -> DVec3 {
+        self.angle_integrator
     }
 
     /// Pilot-style input: roll and pitch angles (rad, FLU) and a yaw rate (rad/s).
@@ -251,8 +280,18 @@ impl AttitudeController {
         let e_target = euler(self.target);
         let ff = q_err * euler_rate_to_body(e_target, self.euler_rate_target);
         let mut rate = DVec3::ZERO;
+        let saturated = [limits.roll_pitch, limits.roll_pitch, limits.yaw];
         for i in 0..3 {
             rate[i] = sqrt_controller(err[i], cfg.angle_p[i], cfg.accel_max[i], dt) + ff[i];
+            if cfg.angle_i[i] > 0.0 {
+                if !saturated[i] {
+                    let imax = cfg.angle_imax[i];
+                    self.angle_integrator[i] = (self.angle_integrator[i]
+                        + cfg.angle_i[i] * err[i] * dt)
+                        .clamp(-imax, imax);
+                }
+                rate[i] += self.angle_integrator[i];
+            }
         }
         self.rate_target = rate;
         let mut out = DVec3::ZERO;

@@ -23,7 +23,11 @@ use crate::{Autopilot, ModeChangeError};
 pub const FORCE_MAGIC: f32 = 21196.0;
 
 fn ack(command: MavCmd, result: MavResult) -> MavMessage {
-    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA { command, result })
+    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+        command,
+        result,
+        ..Default::default()
+    })
 }
 
 /// Handle COMMAND_LONG; always returns one COMMAND_ACK.
@@ -61,6 +65,42 @@ pub fn command_long(ap: &mut Autopilot, c: &COMMAND_LONG_DATA) -> MavMessage {
             }
         }
         MavCmd::MAV_CMD_NAV_LAND => mode_result(ap.set_mode(Mode::Land)),
+        MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => mode_result(ap.set_mode(Mode::Rtl)),
+        MavCmd::MAV_CMD_DO_LAND_START => result(ap.land_start()),
+        MavCmd::MAV_CMD_MISSION_START => {
+            // param1: first item (0 = from the current one), as ArduCopter
+            let first = c.param1;
+            if !first.is_finite() || first < 0.0 || first > f32::from(u16::MAX) {
+                MAV_RESULT_DENIED
+            } else if first >= 1.0 && !ap.set_mission_current(first as u16) {
+                MAV_RESULT_DENIED
+            } else {
+                mode_result(ap.set_mode(Mode::Auto))
+            }
+        }
+        MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {
+            let seq = c.param1;
+            if seq.is_finite()
+                && (0.0..=f32::from(u16::MAX)).contains(&seq)
+                && ap.set_mission_current(seq as u16)
+            {
+                MAV_RESULT_ACCEPTED
+            } else {
+                MAV_RESULT_DENIED
+            }
+        }
+        MavCmd::MAV_CMD_DO_CHANGE_SPEED => {
+            // param2: speed, m/s (−1: no change)
+            if c.param2 == -1.0 {
+                MAV_RESULT_ACCEPTED
+            } else if !c.param2.is_finite() || c.param2 <= 0.0 {
+                ap.say(Severity::Warning, "Change speed: param2 must be > 0");
+                MAV_RESULT_DENIED
+            } else {
+                result(ap.change_speed(f64::from(c.param2)))
+            }
+        }
+        MavCmd::MAV_CMD_CONDITION_YAW => condition_yaw(ap, c),
         MavCmd::MAV_CMD_DO_SET_MODE => {
             if !c.param1.is_finite() || !c.param2.is_finite() {
                 ap.say(Severity::Warning, "DO_SET_MODE: bad parameters");
@@ -75,6 +115,38 @@ pub fn command_long(ap: &mut Autopilot, c: &COMMAND_LONG_DATA) -> MavMessage {
         _ => MAV_RESULT_UNSUPPORTED,
     };
     ack(c.command, r)
+}
+
+fn result(r: Result<(), String>) -> MavResult {
+    match r {
+        Ok(()) => MavResult::MAV_RESULT_ACCEPTED,
+        Err(_) => MavResult::MAV_RESULT_FAILED,
+    }
+}
+
+/// CONDITION_YAW: param1 angle (deg), param3 direction (−1 ccw, 1 cw, 0 shortest),
+/// param4 relative (1) or absolute (0, clockwise from north).
+fn condition_yaw(ap: &mut Autopilot, c: &COMMAND_LONG_DATA) -> MavResult {
+    if !(c.param1.is_finite() && c.param3.is_finite() && c.param4.is_finite()) {
+        ap.say(Severity::Warning, "Condition yaw: bad parameters");
+        return MavResult::MAV_RESULT_DENIED;
+    }
+    let angle = f64::from(c.param1).to_radians();
+    let now = euler(ap.estimate().attitude).z;
+    let yaw = if c.param4 != 0.0 {
+        // relative: clockwise positive unless direction says counter-clockwise
+        let dir = if c.param3 < 0.0 { -1.0 } else { 1.0 };
+        now - dir * angle
+    } else {
+        yaw_ned_to_enu(angle)
+    };
+    match ap.condition_yaw(yaw) {
+        Ok(()) => MavResult::MAV_RESULT_ACCEPTED,
+        Err(why) => {
+            ap.say(Severity::Warning, &why);
+            MavResult::MAV_RESULT_FAILED
+        }
+    }
 }
 
 fn mode_result(r: Result<(), ModeChangeError>) -> MavResult {

@@ -61,6 +61,7 @@ pub fn statustext(severity: Severity, text: &str) -> MavMessage {
     MavMessage::STATUSTEXT(STATUSTEXT_DATA {
         severity,
         text: cut.into(),
+        ..Default::default()
     })
 }
 

@@ -2,8 +2,8 @@
 //! PWM 1000–2000 µs, with ArduCopter's semantics: 0 releases a channel, `u16::MAX` leaves it
 //! unchanged, and every override lapses `RC_OVERRIDE_TIME` (3 s) after the last message.
 //!
-//! There is no RC receiver in the simulation, so a released channel returns to neutral
-//! (sticks centred, throttle at mid: [`PilotInput::default`]).
+//! The simulated receiver is ArduPilot SITL's with no transmitter, so a released channel
+//! returns to its value ([`PilotInput::default`]: sticks centred, throttle low).
 
 use ::mavlink::dialects::ardupilotmega::RC_CHANNELS_OVERRIDE_DATA;
 
@@ -23,7 +23,7 @@ pub const PWM_MAX: u16 = 2200;
 pub enum ChannelValue {
     /// Keep whatever the channel had (`u16::MAX`).
     Unchanged,
-    /// Back to the (absent) receiver: neutral (0).
+    /// Back to the simulated receiver (0): centred, throttle low.
     Release,
     /// Override with this PWM, µs.
     Pwm(u16),
@@ -92,7 +92,7 @@ impl RcOverride {
     }
 
     /// Releases everything once [`OVERRIDE_TIMEOUT_US`] has passed since the last message;
-    /// returns the neutral input to hand the autopilot when that happened now.
+    /// returns the receiver's input to hand the autopilot when that happened now.
     pub fn expire(&mut self, now_us: u64) -> Option<PilotInput> {
         let last = self.last_us?;
         if now_us.saturating_sub(last) >= OVERRIDE_TIMEOUT_US && self.active() {
@@ -103,7 +103,7 @@ impl RcOverride {
         None
     }
 
-    /// The sticks the overrides amount to (neutral where a channel is not overridden).
+    /// The sticks the overrides amount to (the receiver's where a channel is not overridden).
     pub fn pilot_input(&self) -> PilotInput {
         let n = PilotInput::default();
         let [roll, pitch, throttle, yaw] = self.channels;
@@ -152,7 +152,10 @@ mod tests {
         // keep roll, release throttle
         let p = rc.apply(&msg([u16::MAX, u16::MAX, 0, u16::MAX]), 1_000_000);
         assert_eq!(p.roll, 1.0);
-        assert_eq!(p.throttle, 0.5);
+        assert_eq!(
+            p.throttle, 0.0,
+            "released: back to the receiver's throttle low"
+        );
         assert_eq!(rc.expire(3_999_999), None);
         let p = rc.expire(4_000_000);
         assert_eq!(p, Some(PilotInput::default()));

@@ -1,7 +1,9 @@
 //! Telemetry streams as ArduCopter sends them: SYS_STATUS, ATTITUDE, GLOBAL_POSITION_INT,
-//! LOCAL_POSITION_NED, VFR_HUD, GPS_RAW_INT, EXTENDED_SYS_STATE, HOME_POSITION and
-//! BATTERY_STATUS, built from the [`Status`] snapshot, with per-message rates a ground
-//! station sets by REQUEST_DATA_STREAM or MAV_CMD_SET_MESSAGE_INTERVAL.
+//! LOCAL_POSITION_NED, VFR_HUD, GPS_RAW_INT, EXTENDED_SYS_STATE, HOME_POSITION,
+//! BATTERY_STATUS, MISSION_CURRENT, NAV_CONTROLLER_OUTPUT, RC_CHANNELS, SERVO_OUTPUT_RAW,
+//! DISTANCE_SENSOR, EKF_STATUS_REPORT and SYSTEM_TIME, built from the [`Status`] snapshot,
+//! with per-message rates a ground station sets by REQUEST_DATA_STREAM or
+//! MAV_CMD_SET_MESSAGE_INTERVAL. GPS_GLOBAL_ORIGIN is sent on request.
 //!
 //! The world origin (ENU `(0, 0, 0)`) sits at a configurable [`GeoOrigin`]; positions are
 //! turned into latitude/longitude with a local flat-earth (equirectangular) projection, which
@@ -14,10 +16,12 @@
 #![allow(deprecated)]
 
 use ::mavlink::dialects::ardupilotmega::{
-    GpsFixType, MavBatteryFunction, MavBatteryType, MavDataStream, MavLandedState, MavMessage,
-    MavSysStatusSensor, MavVtolState, ATTITUDE_DATA, BATTERY_STATUS_DATA, EXTENDED_SYS_STATE_DATA,
-    GLOBAL_POSITION_INT_DATA, GPS_RAW_INT_DATA, HOME_POSITION_DATA, LOCAL_POSITION_NED_DATA,
-    SYS_STATUS_DATA, VFR_HUD_DATA,
+    EkfStatusFlags, GpsFixType, MavBatteryFunction, MavBatteryType, MavDataStream,
+    MavDistanceSensor, MavLandedState, MavMessage, MavSensorOrientation, MavSysStatusSensor,
+    MavVtolState, ATTITUDE_DATA, BATTERY_STATUS_DATA, DISTANCE_SENSOR_DATA, EKF_STATUS_REPORT_DATA,
+    EXTENDED_SYS_STATE_DATA, GLOBAL_POSITION_INT_DATA, GPS_GLOBAL_ORIGIN_DATA, GPS_RAW_INT_DATA,
+    HOME_POSITION_DATA, LOCAL_POSITION_NED_DATA, MISSION_CURRENT_DATA, NAV_CONTROLLER_OUTPUT_DATA,
+    RC_CHANNELS_DATA, SERVO_OUTPUT_RAW_DATA, SYSTEM_TIME_DATA, SYS_STATUS_DATA, VFR_HUD_DATA,
 };
 use ::mavlink::MessageData;
 use glam::DVec3;
@@ -59,6 +63,17 @@ impl GeoOrigin {
         let coslat = self.lat_deg.to_radians().cos().max(1e-6);
         let dlon = (p.x / (EARTH_RADIUS_M * coslat)).to_degrees();
         (self.lat_deg + dlat, self.lon_deg + dlon)
+    }
+
+    /// The ENU horizontal position (m from the origin) of latitude `lat_deg`, longitude
+    /// `lon_deg` — the inverse of [`GeoOrigin::lat_lon_deg`].
+    pub fn enu_of(&self, lat_deg: f64, lon_deg: f64) -> glam::DVec2 {
+        let coslat = self.lat_deg.to_radians().cos().max(1e-6);
+        let dlon = wrap_lon(lon_deg - self.lon_deg);
+        glam::DVec2::new(
+            dlon.to_radians() * EARTH_RADIUS_M * coslat,
+            (lat_deg - self.lat_deg).to_radians() * EARTH_RADIUS_M,
+        )
     }
 
     /// Latitude, longitude in degE7 and altitude AMSL in mm of the ENU point `p`.
@@ -132,11 +147,30 @@ pub enum Stream {
     HomePosition,
     /// EXTENDED_SYS_STATE (245).
     ExtendedSysState,
+    /// MISSION_CURRENT (42).
+    MissionCurrent,
+    /// NAV_CONTROLLER_OUTPUT (62).
+    NavControllerOutput,
+    /// RC_CHANNELS (65).
+    RcChannels,
+    /// SERVO_OUTPUT_RAW (36).
+    ServoOutputRaw,
+    /// DISTANCE_SENSOR (132), from the downward rangefinder.
+    DistanceSensor,
+    /// EKF_STATUS_REPORT (193).
+    EkfStatusReport,
+    /// SYSTEM_TIME (2).
+    SystemTime,
+    /// GPS_GLOBAL_ORIGIN (49): on request only (default stopped), once the origin is set.
+    GpsGlobalOrigin,
 }
+
+/// How many streams there are.
+const N_STREAMS: usize = Stream::ALL.len();
 
 impl Stream {
     /// Every stream, in the order messages are emitted within a tick.
-    pub const ALL: [Stream; 9] = [
+    pub const ALL: [Stream; 17] = [
         Stream::SysStatus,
         Stream::GpsRawInt,
         Stream::Attitude,
@@ -146,6 +180,14 @@ impl Stream {
         Stream::BatteryStatus,
         Stream::HomePosition,
         Stream::ExtendedSysState,
+        Stream::MissionCurrent,
+        Stream::NavControllerOutput,
+        Stream::RcChannels,
+        Stream::ServoOutputRaw,
+        Stream::DistanceSensor,
+        Stream::EkfStatusReport,
+        Stream::SystemTime,
+        Stream::GpsGlobalOrigin,
     ];
 
     /// The MAVLink message id.
@@ -160,6 +202,14 @@ impl Stream {
             Stream::BatteryStatus => BATTERY_STATUS_DATA::ID,
             Stream::HomePosition => HOME_POSITION_DATA::ID,
             Stream::ExtendedSysState => EXTENDED_SYS_STATE_DATA::ID,
+            Stream::MissionCurrent => MISSION_CURRENT_DATA::ID,
+            Stream::NavControllerOutput => NAV_CONTROLLER_OUTPUT_DATA::ID,
+            Stream::RcChannels => RC_CHANNELS_DATA::ID,
+            Stream::ServoOutputRaw => SERVO_OUTPUT_RAW_DATA::ID,
+            Stream::DistanceSensor => DISTANCE_SENSOR_DATA::ID,
+            Stream::EkfStatusReport => EKF_STATUS_REPORT_DATA::ID,
+            Stream::SystemTime => SYSTEM_TIME_DATA::ID,
+            Stream::GpsGlobalOrigin => GPS_GLOBAL_ORIGIN_DATA::ID,
         }
     }
 
@@ -167,6 +217,17 @@ impl Stream {
     pub fn from_message_id(id: u32) -> Option<Stream> {
         Stream::ALL.into_iter().find(|s| s.message_id() == id)
     }
+
+    /// Every stream REQUEST_DATA_STREAM(ALL) switches.
+    pub const ALL_STREAMED: [Stream; 16] = {
+        let mut out = [Stream::SysStatus; 16];
+        let mut i = 0;
+        while i < 16 {
+            out[i] = Stream::ALL[i];
+            i += 1;
+        }
+        out
+    };
 
     /// Index into per-stream tables.
     fn index(self) -> usize {
@@ -176,7 +237,8 @@ impl Stream {
     /// The interval used when a client asks for the default (SET_MESSAGE_INTERVAL with 0),
     /// and before anyone asks, µs. Chosen so that a client that never configures streams
     /// (pymavlink scripts, MAVSDK before its first request) sees everything it waits for:
-    /// 4 Hz for attitude/position/HUD, 1 Hz for status, 0.5 Hz for home.
+    /// 4 Hz for attitude/position/HUD, 1 Hz for status, 0.5 Hz for home. GPS_GLOBAL_ORIGIN
+    /// is not streamed unless asked for ([`Stream::streams_by_default`]).
     pub fn default_interval_us(self) -> u64 {
         match self {
             Stream::Attitude
@@ -188,23 +250,40 @@ impl Stream {
         }
     }
 
+    /// Whether the stream runs before anyone asks (all but GPS_GLOBAL_ORIGIN, which
+    /// ArduPilot sends once when the origin is set and on request).
+    pub fn streams_by_default(self) -> bool {
+        self != Stream::GpsGlobalOrigin
+    }
+
     /// The streams REQUEST_DATA_STREAM's `stream` switches, grouped as ArduCopter groups
-    /// them (EXTENDED_STATUS: SYS_STATUS, GPS_RAW_INT, EXTENDED_SYS_STATE; POSITION:
-    /// GLOBAL_POSITION_INT, LOCAL_POSITION_NED; EXTRA1: ATTITUDE; EXTRA2: VFR_HUD; EXTRA3:
-    /// BATTERY_STATUS, HOME_POSITION). `MAV_DATA_STREAM_ALL` switches every stream.
+    /// them (EXTENDED_STATUS: SYS_STATUS, GPS_RAW_INT, EXTENDED_SYS_STATE, MISSION_CURRENT,
+    /// NAV_CONTROLLER_OUTPUT; POSITION: GLOBAL_POSITION_INT, LOCAL_POSITION_NED;
+    /// RC_CHANNELS: RC_CHANNELS, SERVO_OUTPUT_RAW; EXTRA1: ATTITUDE; EXTRA2: VFR_HUD; EXTRA3:
+    /// BATTERY_STATUS, HOME_POSITION, DISTANCE_SENSOR, EKF_STATUS_REPORT, SYSTEM_TIME).
+    /// `MAV_DATA_STREAM_ALL` switches every stream but GPS_GLOBAL_ORIGIN.
     pub fn group(stream: MavDataStream) -> &'static [Stream] {
         use MavDataStream::*;
         match stream {
-            MAV_DATA_STREAM_ALL => &Stream::ALL,
+            MAV_DATA_STREAM_ALL => &Stream::ALL_STREAMED,
             MAV_DATA_STREAM_EXTENDED_STATUS => &[
                 Stream::SysStatus,
                 Stream::GpsRawInt,
                 Stream::ExtendedSysState,
+                Stream::MissionCurrent,
+                Stream::NavControllerOutput,
             ],
             MAV_DATA_STREAM_POSITION => &[Stream::GlobalPositionInt, Stream::LocalPositionNed],
+            MAV_DATA_STREAM_RC_CHANNELS => &[Stream::RcChannels, Stream::ServoOutputRaw],
             MAV_DATA_STREAM_EXTRA1 => &[Stream::Attitude],
             MAV_DATA_STREAM_EXTRA2 => &[Stream::VfrHud],
-            MAV_DATA_STREAM_EXTRA3 => &[Stream::BatteryStatus, Stream::HomePosition],
+            MAV_DATA_STREAM_EXTRA3 => &[
+                Stream::BatteryStatus,
+                Stream::HomePosition,
+                Stream::DistanceSensor,
+                Stream::EkfStatusReport,
+                Stream::SystemTime,
+            ],
             _ => &[],
         }
     }
@@ -221,6 +300,14 @@ impl Stream {
             Stream::BatteryStatus => battery_status(s),
             Stream::HomePosition => home_position(s, origin)?,
             Stream::ExtendedSysState => extended_sys_state(s),
+            Stream::MissionCurrent => mission_current(s),
+            Stream::NavControllerOutput => nav_controller_output(s),
+            Stream::RcChannels => rc_channels(s),
+            Stream::ServoOutputRaw => servo_output_raw(s),
+            Stream::DistanceSensor => distance_sensor(s)?,
+            Stream::EkfStatusReport => ekf_status_report(s),
+            Stream::SystemTime => system_time(s),
+            Stream::GpsGlobalOrigin => gps_global_origin(s, origin)?,
         })
     }
 }
@@ -229,9 +316,9 @@ impl Stream {
 #[derive(Debug, Clone)]
 pub struct Streams {
     /// Interval per stream, µs; `None` = stopped.
-    interval_us: [Option<u64>; 9],
+    interval_us: [Option<u64>; N_STREAMS],
     /// When each stream is next due, µs (autopilot time).
-    next_due_us: [u64; 9],
+    next_due_us: [u64; N_STREAMS],
     /// Earliest of `next_due_us` over running streams (`u64::MAX` when none run).
     earliest_us: u64,
 }
@@ -239,11 +326,11 @@ pub struct Streams {
 impl Default for Streams {
     fn default() -> Self {
         let mut s = Streams {
-            interval_us: [None; 9],
-            next_due_us: [0; 9],
+            interval_us: [None; N_STREAMS],
+            next_due_us: [0; N_STREAMS],
             earliest_us: 0,
         };
-        for st in Stream::ALL {
+        for st in Stream::ALL.into_iter().filter(|s| s.streams_by_default()) {
             s.interval_us[st.index()] = Some(st.default_interval_us());
         }
         s.recompute_earliest();
@@ -366,6 +453,9 @@ pub fn sensor_bits(s: &Status) -> (MavSysStatusSensor, MavSysStatusSensor, MavSy
         enabled.remove(control);
     }
     let mut health = present;
+    // No fence: ArduCopter sets the GEOFENCE health bit alone (not present, not enabled,
+    // not failed), which ground stations read as "no breach".
+    health |= B::MAV_SYS_STATUS_GEOFENCE;
     if !s.position_ok {
         health.remove(B::MAV_SYS_STATUS_SENSOR_GPS | B::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL);
     }
@@ -498,6 +588,7 @@ pub fn gps_raw_int(s: &Status, origin: &GeoOrigin) -> MavMessage {
             GpsFixType::GPS_FIX_TYPE_NO_FIX
         },
         satellites_visible: if fix { 12 } else { 0 },
+        ..Default::default()
     })
 }
 
@@ -519,7 +610,7 @@ pub fn extended_sys_state(s: &Status) -> MavMessage {
     })
 }
 
-/// HOME_POSITION, `None` before home is set (at arming).
+/// HOME_POSITION, `None` before home is set (when the position estimate is ready).
 pub fn home_position(s: &Status, origin: &GeoOrigin) -> Option<MavMessage> {
     let home = s.home?;
     let (latitude, longitude, altitude) = origin.to_mavlink(home);
@@ -532,6 +623,188 @@ pub fn home_position(s: &Status, origin: &GeoOrigin) -> Option<MavMessage> {
         y: local.y as f32,
         z: local.z as f32,
         q: [1.0, 0.0, 0.0, 0.0],
+        ..Default::default()
+    }))
+}
+
+/// MISSION_CURRENT: the current item and the number of items (home included).
+pub fn mission_current(s: &Status) -> MavMessage {
+    MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+        seq: s.mission_current,
+        total: s.mission_count,
+        ..Default::default()
+    })
+}
+
+/// Bearing from `a` to `b` (ENU), MAVLink degrees clockwise from north.
+fn bearing_deg(a: DVec3, b: DVec3) -> i16 {
+    let d = (b - a).truncate();
+    (heading_cdeg(d.y.atan2(d.x)) / 100) as i16
+}
+
+/// NAV_CONTROLLER_OUTPUT: attitude target (deg), bearing and distance to the target
+/// position, altitude error (m).
+pub fn nav_controller_output(s: &Status) -> MavMessage {
+    let target = euler_of(s.attitude_target);
+    let (bearing, dist, alt_err) = match s.target_position {
+        Some(t) => {
+            let xy = DVec3::new(t.x, t.y, s.position.z);
+            let dist = if t.x.is_finite() && t.y.is_finite() {
+                (xy - s.position).length()
+            } else {
+                0.0
+            };
+            let alt_err = if t.z.is_finite() {
+                t.z - s.position.z
+            } else {
+                0.0
+            };
+            let b = if dist > 0.0 {
+                bearing_deg(s.position, xy)
+            } else {
+                0
+            };
+            (b, dist, alt_err)
+        }
+        None => (0, 0.0, s.target_altitude.map_or(0.0, |z| z - s.position.z)),
+    };
+    MavMessage::NAV_CONTROLLER_OUTPUT(NAV_CONTROLLER_OUTPUT_DATA {
+        nav_roll: target.x.to_degrees() as f32,
+        nav_pitch: (-target.y).to_degrees() as f32,
+        alt_error: alt_err as f32,
+        aspd_error: 0.0,
+        xtrack_error: 0.0,
+        nav_bearing: bearing,
+        target_bearing: bearing,
+        wp_dist: sat_u16(dist),
+    })
+}
+
+fn euler_of(q: glam::DQuat) -> DVec3 {
+    crate::control::attitude::euler(q)
+}
+
+/// Stick in [−1, 1] as PWM (1500 ± 500).
+fn stick_pwm(x: f64) -> u16 {
+    sat_u16(1500.0 + 500.0 * x.clamp(-1.0, 1.0))
+}
+
+/// RC_CHANNELS: the pilot input in use as PWM on channels 1–4 (roll, pitch, throttle,
+/// yaw), the SITL receiver's 1500 on channels 5–16.
+pub fn rc_channels(s: &Status) -> MavMessage {
+    let p = &s.pilot;
+    MavMessage::RC_CHANNELS(RC_CHANNELS_DATA {
+        time_boot_ms: time_boot_ms(s),
+        chan1_raw: stick_pwm(p.roll),
+        chan2_raw: stick_pwm(p.pitch),
+        chan3_raw: sat_u16(1000.0 + 1000.0 * p.throttle.clamp(0.0, 1.0)),
+        chan4_raw: stick_pwm(p.yaw),
+        chan5_raw: 1500,
+        chan6_raw: 1500,
+        chan7_raw: 1500,
+        chan8_raw: 1500,
+        chan9_raw: 1500,
+        chan10_raw: 1500,
+        chan11_raw: 1500,
+        chan12_raw: 1500,
+        chan13_raw: 1500,
+        chan14_raw: 1500,
+        chan15_raw: 1500,
+        chan16_raw: 1500,
+        chan17_raw: 0,
+        chan18_raw: 0,
+        chancount: 16,
+        rssi: 255,
+    })
+}
+
+/// SERVO_OUTPUT_RAW: the four motor outputs as PWM (1000 + 1000·output, MOT_PWM_MIN/MAX
+/// defaults), in the autopilot's motor order.
+pub fn servo_output_raw(s: &Status) -> MavMessage {
+    let pwm = |i: usize| sat_u16(1000.0 + 1000.0 * s.motors[i].clamp(0.0, 1.0));
+    MavMessage::SERVO_OUTPUT_RAW(SERVO_OUTPUT_RAW_DATA {
+        time_usec: s.time_us as u32,
+        servo1_raw: pwm(0),
+        servo2_raw: pwm(1),
+        servo3_raw: pwm(2),
+        servo4_raw: pwm(3),
+        port: 0,
+        ..Default::default()
+    })
+}
+
+/// The rangefinder's range, cm (RNGFND1_MIN_CM / MAX_CM of the 0.15–6 m sensor).
+const RANGEFINDER_MIN_CM: u16 = 15;
+const RANGEFINDER_MAX_CM: u16 = 600;
+
+/// DISTANCE_SENSOR from the downward rangefinder. Out of range it reports its limit, as
+/// ArduPilot does: the minimum on the ground (closer than it can measure), else one past
+/// the maximum.
+pub fn distance_sensor(s: &Status) -> Option<MavMessage> {
+    let cm = match s.rangefinder_alt {
+        Some(h) => sat_u16(h * 100.0),
+        None if s.landed_state == LandedState::OnGround => RANGEFINDER_MIN_CM,
+        None => RANGEFINDER_MAX_CM + 1,
+    };
+    Some(MavMessage::DISTANCE_SENSOR(DISTANCE_SENSOR_DATA {
+        time_boot_ms: time_boot_ms(s),
+        min_distance: RANGEFINDER_MIN_CM,
+        max_distance: RANGEFINDER_MAX_CM,
+        current_distance: cm,
+        mavtype: MavDistanceSensor::MAV_DISTANCE_SENSOR_LASER,
+        id: 0,
+        orientation: MavSensorOrientation::MAV_SENSOR_ROTATION_PITCH_270,
+        covariance: 0,
+        ..Default::default()
+    }))
+}
+
+/// EKF_STATUS_REPORT: attitude always, velocity and position once the estimate is usable
+/// (constant-position mode before), variances as fractions of the failsafe limits.
+pub fn ekf_status_report(s: &Status) -> MavMessage {
+    use EkfStatusFlags as F;
+    let mut flags = F::EKF_ATTITUDE | F::EKF_VELOCITY_VERT | F::EKF_POS_VERT_ABS;
+    if s.position_ok {
+        flags |= F::EKF_VELOCITY_HORIZ
+            | F::EKF_POS_HORIZ_REL
+            | F::EKF_POS_HORIZ_ABS
+            | F::EKF_PRED_POS_HORIZ_REL
+            | F::EKF_PRED_POS_HORIZ_ABS;
+    } else {
+        flags |= F::EKF_CONST_POS_MODE;
+    }
+    if s.rangefinder_alt.is_some() {
+        flags |= F::EKF_POS_VERT_AGL;
+    }
+    let pos_var = if s.position_ok { 0.05 } else { 1.0 };
+    MavMessage::EKF_STATUS_REPORT(EKF_STATUS_REPORT_DATA {
+        velocity_variance: pos_var,
+        pos_horiz_variance: pos_var,
+        pos_vert_variance: 0.05,
+        compass_variance: 0.0,
+        terrain_alt_variance: 0.0,
+        flags,
+        ..Default::default()
+    })
+}
+
+/// SYSTEM_TIME: boot time; no UNIX time (0: unknown), so runs stay deterministic.
+pub fn system_time(s: &Status) -> MavMessage {
+    MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
+        time_unix_usec: 0,
+        time_boot_ms: time_boot_ms(s),
+    })
+}
+
+/// GPS_GLOBAL_ORIGIN: the EKF origin (the world origin), once the position estimate has
+/// set it (with home).
+pub fn gps_global_origin(s: &Status, origin: &GeoOrigin) -> Option<MavMessage> {
+    s.home?;
+    let (latitude, longitude, altitude) = origin.to_mavlink(DVec3::ZERO);
+    Some(MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
+        latitude,
+        longitude,
+        altitude,
         ..Default::default()
     }))
 }
@@ -551,6 +824,7 @@ pub fn battery_status(s: &Status) -> MavMessage {
         battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
         mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
         battery_remaining: remaining_pct(s),
+        ..Default::default()
     })
 }
 
@@ -614,8 +888,13 @@ mod tests {
         ] {
             seen.extend(Stream::group(g).iter().copied());
         }
+        seen.extend(Stream::group(MAV_DATA_STREAM_RC_CHANNELS).iter().copied());
+        seen.insert(Stream::GpsGlobalOrigin);
         assert_eq!(seen.len(), Stream::ALL.len());
-        assert_eq!(Stream::group(MAV_DATA_STREAM_ALL).len(), Stream::ALL.len());
+        assert_eq!(
+            Stream::group(MAV_DATA_STREAM_ALL).len(),
+            Stream::ALL.len() - 1
+        );
     }
 
     #[test]
@@ -633,7 +912,7 @@ mod tests {
     fn stream_rates_are_capped_at_50_hz_as_ardupilot() {
         let mut s = Streams::new();
         s.request_data_stream(MavDataStream::MAV_DATA_STREAM_ALL, u16::MAX, true);
-        for st in Stream::ALL {
+        for st in Stream::ALL_STREAMED {
             assert_eq!(
                 s.interval_us(st),
                 Some(20_000),

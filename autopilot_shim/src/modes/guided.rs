@@ -38,6 +38,8 @@ pub struct GuidedState {
     yaw: Option<YawDemand>,
     /// Takeoff in progress to this altitude (m, world z).
     takeoff_alt: Option<f64>,
+    /// Horizontal speed set by DO_CHANGE_SPEED, cm/s (else `WPNAV_SPEED`).
+    speed_cms: Option<f64>,
 }
 
 impl GuidedState {
@@ -46,7 +48,13 @@ impl GuidedState {
             target: GuidedTarget::Position(c.est.position),
             yaw: None,
             takeoff_alt: None,
+            speed_cms: None,
         }
+    }
+
+    /// Sets the horizontal speed of position targets, cm/s (DO_CHANGE_SPEED).
+    pub fn set_speed_cms(&mut self, v: f64) {
+        self.speed_cms = Some(v);
     }
 
     /// Start a takeoff to `alt` (m, world z) above the current point.
@@ -111,7 +119,7 @@ impl GuidedState {
             }
             _ => {}
         }
-        let speed = c.p.v(P::WPNAV_SPEED);
+        let speed = self.speed_cms.unwrap_or(c.p.v(P::WPNAV_SPEED));
         let accel = c.p.v(P::WPNAV_ACCEL);
         let up = c.p.v(P::WPNAV_SPEED_UP);
         let dn = c.p.v(P::WPNAV_SPEED_DN);

@@ -5,12 +5,14 @@
 //! ([`Controllers`]) carry the position-controller state across modes.
 
 mod alt_hold;
+mod auto;
 mod guided;
 mod land;
 mod loiter;
 mod rtl;
 mod stabilize;
 
+pub use auto::{AutoEvent, AutoIo, AutoStage, AutoState};
 pub use guided::{GuidedState, GuidedTarget};
 pub use land::LandState;
 pub use rtl::{RtlStage, RtlState};
@@ -33,7 +35,7 @@ pub enum Mode {
     Stabilize = 0,
     /// Altitude held by the baro; pilot controls climb rate.
     AltHold = 2,
-    /// Mission mode (no mission support: refused).
+    /// Mission mode: flies the stored mission.
     Auto = 3,
     /// Position/velocity targets from a companion or GCS.
     Guided = 4,
@@ -83,7 +85,8 @@ impl Mode {
         matches!(self, Mode::Guided | Mode::Loiter | Mode::Rtl | Mode::Auto)
     }
 
-    /// Whether the vehicle may be armed in this mode.
+    /// Whether the vehicle may be armed in this mode (AUTO: only with `AUTO_OPTIONS` bit 0,
+    /// see [`crate::arming::mode_check`]).
     pub fn armable(self) -> bool {
         matches!(
             self,
@@ -98,7 +101,13 @@ impl Mode {
 }
 
 /// Pilot sticks, as they would come from RC: roll, pitch and yaw in [−1, 1], throttle in
-/// [0, 1] (0.5 = mid stick). Neutral: centred sticks, throttle at mid.
+/// [0, 1] (0.5 = mid stick).
+///
+/// The default is what ArduPilot SITL's simulated receiver gives with no transmitter:
+/// RC1/2/4 = 1500 µs (centred), RC3 = 1000 µs (throttle low) — so the vehicle arms in
+/// STABILIZE, and ALT_HOLD or LOITER descend until a ground station raises the throttle
+/// (RC_CHANNELS_OVERRIDE). [`PilotInput::CENTRED`] is a pilot holding every stick at
+/// centre, throttle at mid (hold altitude in ALT_HOLD and LOITER).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PilotInput {
     /// Roll stick, −1 (left) … 1 (right).
@@ -112,25 +121,32 @@ pub struct PilotInput {
 }
 
 impl Default for PilotInput {
+    /// ArduPilot SITL's receiver with no transmitter: sticks centred, throttle low.
     fn default() -> Self {
         PilotInput {
-            roll: 0.0,
-            pitch: 0.0,
-            yaw: 0.0,
-            throttle: 0.5,
+            throttle: 0.0,
+            ..PilotInput::CENTRED
         }
     }
 }
 
 impl PilotInput {
-    /// Sticks clamped to their ranges, NaN treated as neutral.
+    /// Every stick centred, throttle at mid stick.
+    pub const CENTRED: PilotInput = PilotInput {
+        roll: 0.0,
+        pitch: 0.0,
+        yaw: 0.0,
+        throttle: 0.5,
+    };
+
+    /// Sticks clamped to their ranges, NaN treated as the SITL default (centred, throttle low).
     pub fn sanitised(self) -> PilotInput {
         let c = |x: f64, lo: f64, hi: f64, n: f64| if x.is_finite() { x.clamp(lo, hi) } else { n };
         PilotInput {
             roll: c(self.roll, -1.0, 1.0, 0.0),
             pitch: c(self.pitch, -1.0, 1.0, 0.0),
             yaw: c(self.yaw, -1.0, 1.0, 0.0),
-            throttle: c(self.throttle, 0.0, 1.0, 0.5),
+            throttle: c(self.throttle, 0.0, 1.0, 0.0),
         }
     }
 
@@ -327,13 +343,16 @@ pub enum ModeState {
     Land(LandState),
     /// RTL.
     Rtl(RtlState),
+    /// AUTO.
+    Auto(AutoState),
 }
 
 impl ModeState {
     /// Fresh state for entering `mode` at the current estimate.
     pub fn enter(mode: Mode, c: &Ctx) -> ModeState {
         match mode {
-            Mode::Stabilize | Mode::Auto => ModeState::Stabilize,
+            Mode::Stabilize => ModeState::Stabilize,
+            Mode::Auto => ModeState::Auto(AutoState::new(c)),
             Mode::AltHold => ModeState::AltHold(alt_hold::AltHoldState::new(c)),
             Mode::Loiter => ModeState::Loiter(loiter::LoiterState::new(c)),
             Mode::Guided => ModeState::Guided(GuidedState::new(c)),
@@ -342,9 +361,10 @@ impl ModeState {
         }
     }
 
-    /// Run one loop.
-    pub fn run(&mut self, c: &Ctx, ctl: &mut Controllers) -> Demand {
+    /// Run one loop (`auto`: what AUTO needs besides the context).
+    pub fn run(&mut self, c: &Ctx, ctl: &mut Controllers, auto: &mut AutoIo) -> Demand {
         match self {
+            ModeState::Auto(s) => s.run(c, ctl, auto),
             ModeState::Stabilize => stabilize::run(c),
             ModeState::AltHold(s) => s.run(c, ctl),
             ModeState::Loiter(s) => s.run(c, ctl),
@@ -374,6 +394,7 @@ impl ModeState {
             ModeState::Guided(s) => s.target_position(),
             ModeState::Land(s) => s.target(),
             ModeState::Rtl(s) => Some(s.target()),
+            ModeState::Auto(s) => s.target_position(),
         }
     }
 }
@@ -402,7 +423,7 @@ mod tests {
     #[test]
     fn throttle_dead_zone_and_speed_limits() {
         let p = Params::defaults();
-        let mid = PilotInput::default();
+        let mid = PilotInput::CENTRED;
         assert_eq!(mid.climb_rate(&p), 0.0);
         let full = PilotInput {
             throttle: 1.0,

@@ -9,6 +9,7 @@
 //! assert!(p.set("LAND_SPEED", 1.0e6).is_err());
 //! ```
 
+pub mod legacy;
 mod parm_file;
 pub mod table;
 

@@ -1,4 +1,5 @@
 //! Parser of ArduPilot `.parm` text: `NAME VALUE` (Mission Planner also writes `NAME,VALUE`).
+//! ArduCopter 2.9-era names (`STB_*`, `RATE_*`) are mapped onto today's ([`super::legacy`]).
 
 use std::path::Path;
 
@@ -35,15 +36,19 @@ pub(crate) fn parse(text: &str, origin: &Path) -> Result<Vec<Entry>, ParamError>
         if fields.next().is_some() {
             return Err(err(format!("expected `NAME VALUE`, found `{content}`")));
         }
-        if super::Params::index_of(name).is_none() {
+        let (name, divisor) = if super::Params::index_of(name).is_some() {
+            (name, 1.0)
+        } else if let Some(modern) = super::legacy::modern_name(name) {
+            modern
+        } else {
             return Err(err(format!("unknown parameter {name}")));
-        }
+        };
         let value: f64 = value_text
             .parse()
             .map_err(|_| err(format!("{name}: `{value_text}` is not a number")))?;
         out.push(Entry {
             name: name.to_string(),
-            value,
+            value: value / divisor,
             line,
         });
     }

@@ -150,6 +150,10 @@ struct Open {
     link: Link,
     flood: FloodTracker,
     episodes: u64,
+    /// The MAVLink sequence number of the next frame sent on this link: each link counts
+    /// its own, as each ArduPilot channel does, so a ground station sees no gaps when
+    /// another link gets messages it does not (its own stream rates).
+    sequence: u8,
 }
 
 impl Open {
@@ -167,6 +171,7 @@ pub struct Transports {
     links: Vec<Open>,
     signing: Option<SigningData>,
     scratch: Vec<u8>,
+    first: Vec<u8>,
     onsets: Vec<FloodOnset>,
 }
 
@@ -208,6 +213,7 @@ impl Transports {
                 link,
                 flood: FloodTracker::default(),
                 episodes: 0,
+                sequence: 0,
             });
         }
         let signing = signing.map(|s| {
@@ -217,6 +223,7 @@ impl Transports {
             links,
             signing,
             scratch: Vec::with_capacity(300),
+            first: Vec::with_capacity(300),
             onsets: Vec::new(),
         })
     }
@@ -248,9 +255,18 @@ impl Transports {
     /// What was received since the last call on every link, within each peer's and link's
     /// per-tick budget ([`budget`]); call once per control tick.
     pub fn receive(&mut self) -> Vec<Incoming> {
+        self.receive_tagged().into_iter().map(|(_, m)| m).collect()
+    }
+
+    /// As [`Transports::receive`], each message with the index of the link it came in on
+    /// (the order of [`Transports::open`]'s addresses), for per-link replies and stream
+    /// rates.
+    pub fn receive_tagged(&mut self) -> Vec<(usize, Incoming)> {
         let mut out = Vec::new();
-        for o in &mut self.links {
+        let mut tagged = Vec::new();
+        for (index, o) in self.links.iter_mut().enumerate() {
             let hit = o.link.receive(self.signing.as_ref(), &mut out);
+            tagged.extend(out.drain(..).map(|m| (index, m)));
             if o.flood.end_tick(hit.is_some()) {
                 o.episodes += 1;
                 if let (Some(peer), true) = (hit, self.onsets.len() < MAX_QUEUED_ONSETS) {
@@ -262,7 +278,54 @@ impl Transports {
                 }
             }
         }
-        out
+        tagged
+    }
+
+    /// How many links are open.
+    pub fn link_count(&self) -> usize {
+        self.links.len()
+    }
+
+    /// Encodes `msg` for link `index` into `scratch`, with that link's next sequence number.
+    fn encode(
+        &mut self,
+        index: usize,
+        header: MavHeader,
+        msg: &MavMessage,
+    ) -> Result<(), TransportError> {
+        let sequence = match self.links.get_mut(index) {
+            Some(o) => {
+                let s = o.sequence;
+                o.sequence = s.wrapping_add(1);
+                s
+            }
+            None => header.sequence,
+        };
+        self.scratch.clear();
+        ::mavlink::write_versioned_msg_signed(
+            &mut self.scratch,
+            MavlinkVersion::V2,
+            MavHeader { sequence, ..header },
+            msg,
+            self.signing.as_ref(),
+        )
+        .map_err(|e| TransportError::Encode(e.to_string()))?;
+        Ok(())
+    }
+
+    /// Sends `msg` on link `index` only (a stream at that link's rate) and returns the
+    /// bytes sent; nothing is sent when there is no such link.
+    pub fn send_to(
+        &mut self,
+        index: usize,
+        header: MavHeader,
+        msg: &MavMessage,
+    ) -> Result<&[u8], TransportError> {
+        self.encode(index, header, msg)?;
+        if let Some(o) = self.links.get_mut(index) {
+            o.link.send(&self.scratch);
+        }
+        Ok(&self.scratch)
     }
 
     /// The flood episodes that started since the last call: one per link per episode
@@ -271,22 +334,23 @@ impl Transports {
         std::mem::take(&mut self.onsets)
     }
 
-    /// Encodes `msg` as MAVLink 2 (signed when configured), sends it on every link and
-    /// returns the bytes sent (for the telemetry log).
+    /// Encodes `msg` as MAVLink 2 (signed when configured), sends it on every link (each
+    /// with its own sequence number; `header.sequence` is used only with no link open) and
+    /// returns the bytes sent on the first (for the telemetry log).
     pub fn send(&mut self, header: MavHeader, msg: &MavMessage) -> Result<&[u8], TransportError> {
-        self.scratch.clear();
-        ::mavlink::write_versioned_msg_signed(
-            &mut self.scratch,
-            MavlinkVersion::V2,
-            header,
-            msg,
-            self.signing.as_ref(),
-        )
-        .map_err(|e| TransportError::Encode(e.to_string()))?;
-        for o in &mut self.links {
-            o.link.send(&self.scratch);
+        self.first.clear();
+        if self.links.is_empty() {
+            self.encode(usize::MAX, header, msg)?;
+            self.first.extend_from_slice(&self.scratch);
         }
-        Ok(&self.scratch)
+        for i in 0..self.links.len() {
+            self.encode(i, header, msg)?;
+            self.links[i].link.send(&self.scratch);
+            if i == 0 {
+                self.first.extend_from_slice(&self.scratch);
+            }
+        }
+        Ok(&self.first)
     }
 
     /// Sends already-encoded bytes on every link.

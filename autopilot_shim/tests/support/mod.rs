@@ -128,7 +128,7 @@ impl Rig {
         self.run_for(2.0);
         self.ap.set_pilot_input(PilotInput {
             throttle: 0.0,
-            ..PilotInput::default()
+            ..PilotInput::CENTRED
         });
         self.ap.arm(false).expect("arms in STABILIZE");
     }

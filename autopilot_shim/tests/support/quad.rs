@@ -34,6 +34,8 @@ pub struct QuadConfig {
     pub fix_enabled: bool,
     /// Initial heading (ENU yaw), rad.
     pub start_yaw: f64,
+    /// A constant body-frame torque (FLU, N·m), e.g. an off-centre payload.
+    pub disturbance_torque: DVec3,
 }
 
 impl Default for QuadConfig {
@@ -52,6 +54,7 @@ impl Default for QuadConfig {
             fix_delay: 0.1,
             fix_enabled: true,
             start_yaw: 0.0,
+            disturbance_torque: DVec3::ZERO,
         }
     }
 }
@@ -185,6 +188,7 @@ impl Quad {
             torque += DVec3::new(y * t, -x * t, MOTORS[i].1 * c.k * t);
             self.current_a += 2.2 * t; // ≈ 13 A per motor at hover
         }
+        torque += c.disturbance_torque;
         self.consumed_mah += self.current_a * dt / 3.6;
         let thrust_w = self.q * DVec3::new(0.0, 0.0, total);
         let drag = -0.15 * self.vel;

@@ -3,6 +3,8 @@
 
 use super::location::{line_col, locate_field, LineCol};
 use super::schema::{MissionStep, ScenarioFile};
+use autopilot_shim::mavlink::streams::GeoOrigin;
+use autopilot_shim::mission::{wpl, MissionItem};
 use autopilot_shim::params::{ParamError, Params};
 use sim::limits::{self, Range};
 use std::fmt;
@@ -19,6 +21,98 @@ pub struct Scenario {
     pub file: ScenarioFile,
     /// ArduCopter parameters: defaults, then `parm_file`, then `[vehicle.params]`.
     pub params: Params,
+    /// The items of `mission_file` (home, item 0, left out), checked and converted with
+    /// [`Scenario::origin`]; empty without one.
+    pub mission_items: Vec<MissionItem>,
+}
+
+impl Scenario {
+    /// Where the world origin is on the earth: `[home]`, else ArduPilot SITL's home.
+    pub fn origin(&self) -> GeoOrigin {
+        origin_of(&self.file)
+    }
+
+    /// The `[[mission]]` steps to play: the file's, or for a `mission_file` scenario arm
+    /// (GUIDED) and fly the stored mission in AUTO.
+    pub fn mission_steps(&self) -> Vec<MissionStep> {
+        if self.file.mission_file.is_some() {
+            vec![
+                MissionStep::Arm {
+                    mode: super::schema::FlightModeName::Guided,
+                },
+                MissionStep::Auto {
+                    timeout_s: self.file.expect.time_limit_s,
+                },
+            ]
+        } else {
+            self.file.mission.clone()
+        }
+    }
+}
+
+fn origin_of(file: &ScenarioFile) -> GeoOrigin {
+    file.home.map_or_else(GeoOrigin::default, |h| GeoOrigin {
+        lat_deg: h.latitude_deg,
+        lon_deg: h.longitude_deg,
+        alt_m: h.altitude_m,
+    })
+}
+
+/// The largest `mission_file` read: 1 MiB (a full 700-item mission is some 60 KiB).
+pub const MISSION_FILE_LIMIT: landsim_files::Limit =
+    landsim_files::Limit::new(landsim_files::MIB, "a mission file");
+
+/// Reads, parses and checks `mission_file`: an error names the mission file and its line.
+fn resolve_mission(path: &Path, file: &ScenarioFile) -> Result<Vec<MissionItem>, ScenarioError> {
+    let Some(name) = &file.mission_file else {
+        return Ok(Vec::new());
+    };
+    let wpl_path = path.parent().unwrap_or(Path::new(".")).join(name);
+    let text = landsim_files::read_text_limited(&wpl_path, MISSION_FILE_LIMIT)
+        .map_err(|e| ScenarioError::unreadable(&e))?;
+    let at_line = |line: usize, message: String| ScenarioError {
+        path: wpl_path.clone(),
+        at: Some(LineCol { line, column: 1 }),
+        field: None,
+        message,
+    };
+    let raw = wpl::parse(&text).map_err(|e| at_line(e.line, e.message))?;
+    if raw.len() > autopilot_shim::mission::MAX_ITEMS + 1 {
+        return Err(at_line(
+            1,
+            format!(
+                "{} items, the vehicle holds at most {} besides home",
+                raw.len().saturating_sub(1),
+                autopilot_shim::mission::MAX_ITEMS
+            ),
+        ));
+    }
+    let origin = origin_of(file);
+    let mut items = Vec::with_capacity(raw.len());
+    // the line of item n: the header, then one line per item (blank lines skipped)
+    let item_lines: Vec<usize> = text
+        .lines()
+        .enumerate()
+        .skip(1)
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, _)| i + 1)
+        .collect();
+    for (n, r) in raw.into_iter().enumerate().skip(1) {
+        let line = item_lines.get(n).copied().unwrap_or(1);
+        let command = r.command;
+        let frame = r.frame;
+        let item = MissionItem::from_raw(r, &origin).map_err(|e| {
+            at_line(
+                line,
+                format!("item {n} ({command:?} in {frame:?}) cannot be flown: {e:?}"),
+            )
+        })?;
+        items.push(item);
+    }
+    if items.is_empty() {
+        return Err(at_line(1, "no items besides home: nothing to fly".into()));
+    }
+    Ok(items)
 }
 
 /// Why a scenario could not be loaded.
@@ -109,6 +203,7 @@ fn parse_as(path: &Path, source: &str, needs: Needs) -> Result<Scenario, Scenari
     let file: ScenarioFile = toml::from_str(source).map_err(|e| parse_error(path, source, &e))?;
     validate(path, source, &file, needs)?;
     let params = resolve_params(path, source, &file)?;
+    let mission_items = resolve_mission(path, &file)?;
     let name = file.name.clone().unwrap_or_else(|| {
         path.file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -119,6 +214,7 @@ fn parse_as(path: &Path, source: &str, needs: Needs) -> Result<Scenario, Scenari
         name,
         file,
         params,
+        mission_items,
     })
 }
 
@@ -216,13 +312,26 @@ fn validate(
     needs: Needs,
 ) -> Result<(), ScenarioError> {
     let f = Fields { path, source };
-    if needs == Needs::Mission && file.mission.is_empty() && file.companion.is_none() {
+    if needs == Needs::Mission
+        && file.mission.is_empty()
+        && file.companion.is_none()
+        && file.mission_file.is_none()
+    {
         return Err(ScenarioError::invalid(
             path,
             source,
             "mission",
             "no mission, no companion: the scenario has nothing to fly; add [[mission]] \
-             steps or a [companion] table",
+             steps, a mission_file or a [companion] table",
+        ));
+    }
+    if file.mission_file.is_some() && (!file.mission.is_empty() || file.companion.is_some()) {
+        return Err(ScenarioError::invalid(
+            path,
+            source,
+            "mission_file",
+            "a mission_file is flown in AUTO instead of [[mission]] steps or a [companion]: \
+             give one of them",
         ));
     }
     let v = &file.vehicle;
@@ -391,6 +500,12 @@ fn validate_mission(f: &Fields<'_>, mission: &[MissionStep]) -> Result<(), Scena
             }
             MissionStep::Wait { duration_s } => {
                 check("duration_s", &limits::DURATION_S, &[*duration_s])?;
+            }
+            MissionStep::Auto { timeout_s } => {
+                if !armed {
+                    return Err(bad("step", "auto needs an earlier `arm` step"));
+                }
+                check("timeout_s", &limits::DURATION_S, &[*timeout_s])?;
             }
         }
     }

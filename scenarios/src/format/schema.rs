@@ -32,6 +32,12 @@ pub struct ScenarioFile {
     /// The mission steps, executed in order (empty when a `[companion]` flies the mission).
     #[serde(default)]
     pub mission: Vec<MissionStep>,
+    /// A QGC WPL 110 mission file (`wp save` of MAVProxy, QGroundControl's "waypoints"
+    /// export), relative to this file, flown in AUTO instead of `[[mission]]` steps: the
+    /// runner arms in GUIDED, switches to AUTO and waits until the vehicle has landed and
+    /// disarmed (or `expect.time_limit_s` runs out).
+    #[serde(default)]
+    pub mission_file: Option<String>,
     /// The landing companion: when present it flies the whole mission with the detector in
     /// the loop (needs `[sensors.depth_camera]`, and no `[[mission]]` steps).
     #[serde(default)]
@@ -202,6 +208,17 @@ pub enum MissionStep {
         /// How long, seconds.
         duration_s: f64,
     },
+    /// Fly the vehicle's stored mission (`mission_file`) in AUTO and wait until it has
+    /// landed and disarmed.
+    Auto {
+        /// Give up after this long, seconds.
+        #[serde(default = "default_auto_timeout")]
+        timeout_s: f64,
+    },
+}
+
+fn default_auto_timeout() -> f64 {
+    600.0
 }
 
 /// Flight modes a scenario may name.
@@ -216,6 +233,8 @@ pub enum FlightModeName {
     Guided,
     /// LOITER (5).
     Loiter,
+    /// AUTO (3).
+    Auto,
     /// RTL (6).
     Rtl,
     /// LAND (9).
@@ -228,6 +247,7 @@ impl FlightModeName {
         match self {
             FlightModeName::Stabilize => 0,
             FlightModeName::AltHold => 2,
+            FlightModeName::Auto => 3,
             FlightModeName::Guided => 4,
             FlightModeName::Loiter => 5,
             FlightModeName::Rtl => 6,

@@ -336,6 +336,20 @@ impl MissionScript {
                     self.fail(now, "not landed and disarmed in time".to_string());
                 }
             }
+            (MissionStep::Auto { .. }, Phase::Start) => {
+                self.log.push((now, "fly the mission in AUTO".to_string()));
+                self.set_mode(FlightModeName::Auto, now);
+            }
+            (MissionStep::Auto { timeout_s }, Phase::AwaitGoal { since_s }) => {
+                if !v.armed && v.landed {
+                    self.next_step(now);
+                } else if now - since_s > timeout_s {
+                    self.fail(
+                        now,
+                        "the AUTO mission did not end landed and disarmed".into(),
+                    );
+                }
+            }
             (MissionStep::Wait { .. }, Phase::Start) => {
                 self.phase = Phase::AwaitGoal { since_s: now };
             }

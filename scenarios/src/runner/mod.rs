@@ -25,7 +25,6 @@ use crate::link::{
 };
 use crate::report::{Event, RunResult, TouchdownReport};
 use autopilot_shim::endpoint::VehicleEndpoint;
-use autopilot_shim::mavlink::streams::GeoOrigin;
 use autopilot_shim::Autopilot;
 use mavlink::dialects::ardupilotmega::{MavMessage, MavModeFlag};
 use mission::{MissionScript, MissionState, VehicleView};
@@ -246,7 +245,10 @@ impl Runner {
     pub fn new(scenario: &Scenario, options: &RunOptions) -> Result<Runner, RunError> {
         let file = &scenario.file;
         let seed = options.seed.unwrap_or(file.seed);
-        let sim = VehicleSim::new(scenario, seed)?;
+        let mut sim = VehicleSim::new(scenario, seed)?;
+        // The scripted flight and the companion fly as a pilot who keeps the sticks centred
+        // (a LOITER hover holds its altitude); `serve` keeps the SITL receiver's throttle low.
+        sim.centre_sticks();
         let tlog = match &options.tlog {
             Some(path) => Some(TlogWriter::create(path).map_err(|source| RunError::Tlog {
                 path: path.clone(),
@@ -276,18 +278,17 @@ impl Runner {
             }
             _ => None,
         };
-        let origin = file.home.map_or_else(GeoOrigin::default, |h| GeoOrigin {
-            lat_deg: h.latitude_deg,
-            lon_deg: h.longitude_deg,
-            alt_m: h.altitude_m,
-        });
+        let origin = scenario.origin();
+        if !scenario.mission_items.is_empty() {
+            sim.load_mission(scenario.mission_items.clone())?;
+        }
         Ok(Runner {
             name: scenario.name.clone(),
             seed,
             expect: file.expect.clone(),
             sim,
             clients: Clients {
-                mission: MissionScript::new(file.mission.clone(), VEHICLE_SYSTEM_ID),
+                mission: MissionScript::new(scenario.mission_steps(), VEHICLE_SYSTEM_ID),
                 companion,
                 endpoint: VehicleEndpoint::new(origin),
                 gcs: Sender::new(GCS_SYSTEM_ID, GCS_COMPONENT_ID),

@@ -6,7 +6,7 @@ use super::trajectory::TrajectorySample;
 use super::{attitude_deg, RunError};
 use crate::format::{plant_config, Scenario};
 use autopilot_shim::hal::{PositionFix as ApFix, SensorInput};
-use autopilot_shim::Autopilot;
+use autopilot_shim::{Autopilot, PilotInput};
 use sim::plant::Plant;
 use sim::sensors::{SensorSample, SensorSuite};
 
@@ -77,6 +77,23 @@ impl VehicleSim {
     /// The plant.
     pub fn plant(&self) -> &Plant {
         &self.plant
+    }
+
+    /// Holds the pilot's sticks centred, throttle at mid ([`PilotInput::CENTRED`]) instead of
+    /// the SITL receiver's throttle low the autopilot starts with.
+    pub fn centre_sticks(&mut self) {
+        self.autopilot.set_pilot_input(PilotInput::CENTRED);
+    }
+
+    /// Stores a mission in the autopilot before the flight (a `mission_file`), as a
+    /// ground station's upload would.
+    pub fn load_mission(
+        &mut self,
+        items: Vec<autopilot_shim::mission::MissionItem>,
+    ) -> Result<(), RunError> {
+        self.autopilot
+            .replace_mission(items)
+            .map_err(RunError::Autopilot)
     }
 
     /// The autopilot.
