@@ -26,6 +26,32 @@ fn world() -> std::path::PathBuf {
     repo("tests/data/gcs_world.toml")
 }
 
+/// Stops `server` with SIGINT (it writes its report) and returns where it touched down
+/// (world ENU x, y), asserting it landed.
+fn touchdown_xy(mut server: Server, out: &tempfile::TempDir) -> (f64, f64) {
+    let mut child = server.take();
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = serve::wait_bounded(&mut child, Duration::from_secs(60), "serve after SIGINT");
+    assert!(status.success(), "{status}");
+    let text = std::fs::read_to_string(out.path().join("serve/result.json")).unwrap();
+    let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(r["outcome"], "landed", "{r}");
+    let p = &r["touchdown"]["position_m"];
+    (p[0].as_f64().unwrap(), p[1].as_f64().unwrap())
+}
+
+fn assert_near(at: (f64, f64), want: (f64, f64), what: &str) {
+    let d = ((at.0 - want.0).powi(2) + (at.1 - want.1).powi(2)).sqrt();
+    assert!(
+        d < 1.5,
+        "{what}: touched down at {at:?}, {d:.2} m from {want:?}"
+    );
+}
+
 /// A server at 5× real time writing its report into a temporary folder (kept with it).
 fn serve() -> (Server, tempfile::TempDir) {
     let dir = tempfile::tempdir().unwrap();
@@ -58,18 +84,20 @@ fn mavsdk_arms_without_a_mode_takes_off_and_lands() {
 #[test]
 fn mavsdk_mission_raw_upload_start_and_land_at_the_last_waypoint() {
     require_python_module("mavsdk", "mavsdk");
-    let (server, _out) = serve();
+    let (server, out) = serve();
     run_python(
         "tests/python/mavsdk_flight.py",
         &[server.port.to_string(), "--mission".into()],
         CLIENT_LIMIT,
     );
+    // the last waypoint: 4 m east of home
+    assert_near(touchdown_xy(server, &out), (4.0, 0.0), "mission_raw");
 }
 
 #[test]
 fn mavproxy_loads_a_wpl_mission_and_flies_it_in_auto() {
     require_python_module("MAVProxy", "MAVProxy");
-    let (server, _out) = serve();
+    let (server, out) = serve();
     run_python(
         "tests/python/mavproxy_mission.py",
         &[
@@ -78,6 +106,8 @@ fn mavproxy_loads_a_wpl_mission_and_flies_it_in_auto() {
         ],
         CLIENT_LIMIT,
     );
+    // square.waypoints lands at its last waypoint, 4 m north and 4 m east of home
+    assert_near(touchdown_xy(server, &out), (4.0, 4.0), "WPL mission");
 }
 
 #[test]
@@ -105,10 +135,12 @@ fn instance_moves_the_default_port_by_ten() {
         .spawn()
         .expect("landsim runs");
     let stdout = child.stdout.take().unwrap();
-    let first = BufReader::new(stdout)
+    // read every line (a reader that stops early would break serve's stdout)
+    let lines: Vec<String> = BufReader::new(stdout)
         .lines()
         .map_while(Result::ok)
-        .find(|l| l.starts_with("listening"));
+        .collect();
+    let first = lines.iter().find(|l| l.starts_with("listening")).cloned();
     let status = serve::wait_bounded(&mut child, Duration::from_secs(60), "serve -I");
     assert_eq!(first.as_deref(), Some("listening tcpin:127.0.0.1:48970"));
     assert!(status.success(), "{status}");

@@ -23,7 +23,7 @@ def main():
     port, wpl = sys.argv[1], sys.argv[2]
     workdir = tempfile.mkdtemp(prefix="mavproxy-")
     proc = subprocess.Popen(
-        ["mavproxy.py", f"--master=tcp:127.0.0.1:{port}", "--out=none",
+        ["mavproxy.py", f"--master=tcp:127.0.0.1:{port}",
          f"--state-basedir={workdir}", "--default-modules=wp,fence,rally,param,mode,arm,cmdlong,ftp,misc"],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
         text=True, bufsize=1, cwd=workdir,
@@ -85,9 +85,9 @@ def main():
     send("arm throttle")
     wait_line("armed", lambda l: "Arming motors" in l or "ARMED" in l)
     wait_line("the landing and disarm", lambda l: "Disarming motors" in l, timeout=120.0)
-    send("exit")
+    proc.terminate()
     try:
-        proc.wait(timeout=10)
+        proc.wait(timeout=5)
     except subprocess.TimeoutExpired:
         proc.kill()
     for l in seen:

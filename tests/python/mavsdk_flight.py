@@ -3,7 +3,8 @@
 user would: wait until the vehicle is armable, arm without choosing a mode first (it
 starts in STABILIZE with the throttle low, as SITL), take off, land, wait for the disarm.
 With --mission: upload a take-off + 3-waypoint + land mission with mission_raw, read it
-back, start it and wait until the vehicle has landed at the last waypoint.
+back, start it and wait until the vehicle has landed and disarmed (the caller checks in
+the server's result.json that it touched down at the last waypoint, 4 m east of home).
 
 Usage: mavsdk_flight.py PORT [--mission]
 Exit 0 on success; non-zero with a message on the first step that fails or times out.
@@ -16,7 +17,7 @@ import math
 import sys
 import time
 
-from mavsdk import ComponentType, Configuration, Mavsdk
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync, MissionItem
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
@@ -40,13 +41,6 @@ async def wait_for(what, probe, timeout=STEP_TIMEOUT_S):
             return value
         await asyncio.sleep(0.1)
     fail(f"timed out waiting for {what}")
-
-
-def metres_between(lat1, lon1, lat2, lon2):
-    r = 6378137.0
-    dy = math.radians(lat2 - lat1) * r
-    dx = math.radians(lon2 - lon1) * r * math.cos(math.radians(lat1))
-    return math.hypot(dx, dy)
 
 
 async def main():
@@ -107,18 +101,20 @@ async def fly_mission(system, action, telemetry, home):
     dlon = d / math.cos(math.radians(lat0))
     points = [(lat0 + d, lon0), (lat0 + d, lon0 + dlon), (lat0, lon0 + dlon)]
 
-    def item(seq, frame, command, lat, lon, alt, p1=0.0):
+    def item(seq, frame, command, lat, lon, alt, p1=0.0, p2=0.0):
         return MissionItem(
             seq=seq, frame=frame, command=command, current=int(seq == 1), autocontinue=1,
-            param1=p1, param2=0.0, param3=0.0, param4=0.0,
+            param1=p1, param2=p2, param3=0.0, param4=0.0,
             x=int(round(lat * 1e7)), y=int(round(lon * 1e7)), z=alt, mission_type=0,
         )
 
     items = [item(0, GLOBAL_INT, NAV_WAYPOINT, lat0, lon0, home.absolute_altitude_m),
              item(1, GLOBAL_RELATIVE_ALT_INT, NAV_TAKEOFF, 0, 0, 3.0)]
     for i, (la, lo) in enumerate(points):
-        items.append(item(2 + i, GLOBAL_RELATIVE_ALT_INT, NAV_WAYPOINT, la, lo, 3.0))
-    last = points[-1]
+        last_one = i == len(points) - 1
+        # the last: reached within 0.5 m and held 1 s, so the landing starts above it
+        items.append(item(2 + i, GLOBAL_RELATIVE_ALT_INT, NAV_WAYPOINT, la, lo, 3.0,
+                          p1=1.0 if last_one else 0.0, p2=0.5 if last_one else 0.0))
     items.append(item(5, GLOBAL_RELATIVE_ALT_INT, NAV_LAND, 0, 0, 0.0))
     await mission.upload_mission(items)
     print(f"uploaded {len(items)} items")
@@ -133,14 +129,18 @@ async def fly_mission(system, action, telemetry, home):
     await mission.start_mission()
     print("mission started")
 
-    async def landed_at_last():
-        p = await telemetry.position()
-        armed = await telemetry.armed()
-        return not armed and metres_between(p.latitude_deg, p.longitude_deg, *last) < 1.5
+    async def armed():
+        return await telemetry.armed()
 
-    await wait_for("landing at the last waypoint", landed_at_last, timeout=90.0)
-    p = await telemetry.position()
-    print(f"landed {metres_between(p.latitude_deg, p.longitude_deg, *last):.2f} m from the last waypoint")
+    await wait_for("telemetry showing armed", armed)
+
+    async def disarmed():
+        return not await telemetry.armed()
+
+    await wait_for("landing and disarm", disarmed, timeout=90.0)
+    # where it landed is checked by the caller in the server's result.json (touchdown):
+    # this binding's position getter is not refreshed after the disarm
+    print("mission flown, landed and disarmed")
 
 
 if __name__ == "__main__":
