@@ -124,3 +124,34 @@ fn unknown_subcommand_is_usage_error() {
     let out = landsim(&["fly-to-the-moon"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn a_malformed_mission_file_is_refused_with_its_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("m.waypoints"),
+        "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t0\t0\t0\t1\n1\t0\t3\t22\t0\t0\t0\t0\t0\t0\tfive\t1\n",
+    )
+    .unwrap();
+    let (code, err) = run_scenario(dir.path(), "mission_file = \"m.waypoints\"\n");
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("m.waypoints:3:"), "{err}");
+    assert!(err.contains("ALT"), "{err}");
+    // an item the vehicle cannot fly (LOCAL_NED frame) is refused at load, with its line
+    std::fs::write(
+        dir.path().join("m.waypoints"),
+        "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t0\t0\t0\t1\n1\t0\t1\t16\t0\t0\t0\t0\t0\t0\t5\t1\n",
+    )
+    .unwrap();
+    let (code, err) = run_scenario(dir.path(), "mission_file = \"m.waypoints\"\n");
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("m.waypoints:3:"), "{err}");
+    assert!(err.contains("UNSUPPORTED_FRAME"), "{err}");
+    // and a mission_file with [[mission]] steps is ambiguous
+    let (code, err) = run_scenario(
+        dir.path(),
+        &format!("mission_file = \"m.waypoints\"\n{MISSION}"),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("mission_file"), "{err}");
+}

@@ -155,3 +155,24 @@ fn rendering_only_the_frames_the_companion_reads_does_not_change_the_flight() {
     assert_eq!(lazy.landing_point_m, every.landing_point_m);
     assert_eq!(lazy.events.len(), every.events.len());
 }
+
+#[test]
+fn a_wpl_mission_file_is_flown_in_auto_and_lands_at_its_last_waypoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let wpl = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/square.waypoints");
+    let scenario = dir.path().join("wpl.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "mission_file = {:?}\n[expect]\noutcome = \"landed\"\ntime_limit_s = 60.0\n\
+             touchdown_within = {{ center_m = [4.0, 4.0], radius_m = 1.5 }}\n",
+            wpl.display().to_string()
+        ),
+    )
+    .unwrap();
+    let (code, result) = run(&scenario, &dir.path().join("out"), None);
+    assert_eq!(code, 0, "{result}");
+    assert_eq!(result["outcome"], "landed", "{result}");
+    let events = result["events"].to_string();
+    assert!(events.contains("Reached command #3"), "{events}");
+}

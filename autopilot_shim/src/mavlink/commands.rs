@@ -70,9 +70,8 @@ pub fn command_long(ap: &mut Autopilot, c: &COMMAND_LONG_DATA) -> MavMessage {
         MavCmd::MAV_CMD_MISSION_START => {
             // param1: first item (0 = from the current one), as ArduCopter
             let first = c.param1;
-            if !first.is_finite() || first < 0.0 || first > f32::from(u16::MAX) {
-                MAV_RESULT_DENIED
-            } else if first >= 1.0 && !ap.set_mission_current(first as u16) {
+            let bad = !first.is_finite() || first < 0.0 || first > f32::from(u16::MAX);
+            if bad || (first >= 1.0 && !ap.set_mission_current(first as u16)) {
                 MAV_RESULT_DENIED
             } else {
                 mode_result(ap.set_mode(Mode::Auto))
