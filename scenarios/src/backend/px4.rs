@@ -166,6 +166,7 @@ pub fn hil_sensor(world: &FirmwareWorld, time_usec: u64) -> mav::HIL_SENSOR_DATA
         pressure_alt: f(alt_m),
         temperature: f(temp_c),
         fields_updated: fields,
+        ..Default::default()
     }
 }
 
@@ -203,6 +204,7 @@ pub fn hil_gps(world: &FirmwareWorld, fix: &PositionFix, time_usec: u64) -> mav:
         },
         fix_type: 3,
         satellites_visible: 12,
+        ..Default::default()
     }
 }
 
@@ -219,6 +221,7 @@ pub fn distance(world: &FirmwareWorld, time_usec: u64) -> mav::DISTANCE_SENSOR_D
         id: 0,
         orientation: mav::MavSensorOrientation::MAV_SENSOR_ROTATION_PITCH_270,
         covariance: 0,
+        ..Default::default()
     }
 }
 
