@@ -139,6 +139,11 @@ impl Threshold {
     }
 }
 
+/// The thesis airframe's landing disc radius, m: 0.31 m arm (rotor-to-rotor 0.62 m / 2) +
+/// 0.127 m propeller radius (10 in propellers) + 0.08 m touchdown margin (the estimator's
+/// horizontal error and the landing drift, a few centimetres each on the library's flights).
+pub const DEFAULT_LANDING_DISC_RADIUS_M: f64 = 0.31 + 0.127 + 0.08;
+
 /// All detector parameters. `Default` holds the documented defaults.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DetectorConfig {
@@ -172,10 +177,12 @@ pub struct DetectorConfig {
     pub max_fit_rms_mm: f64,
     /// Smallest obstacle that makes a view unsafe, m.
     pub min_obstacle_m: f64,
-    /// Vehicle footprint (diagonal span), m.
-    pub footprint_m: f64,
-    /// Margin added to the footprint for the landing disc, m.
-    pub footprint_margin_m: f64,
+    /// Radius of the disc around a landing point that must be clear of obstacles, m: the
+    /// vehicle's reach from its centre (rotor-to-rotor / 2 + propeller radius) plus a margin
+    /// for where it will actually touch down. The scenario derives it from the airframe and
+    /// sets it; the default is the thesis airframe's [`DEFAULT_LANDING_DISC_RADIUS_M`]. Used
+    /// for the single-frame landing point, the terrain map's disc and every descent check.
+    pub landing_disc_radius_m: f64,
     /// Reference curve for A1 (from [`crate::a1::calibrate`]).
     pub calibration: Option<GroundCurve>,
     /// RANSAC hypotheses.
@@ -200,8 +207,7 @@ impl Default for DetectorConfig {
             min_valid_pixels: 500,
             max_fit_rms_mm: 60.0,
             min_obstacle_m: 0.05,
-            footprint_m: 0.62,
-            footprint_margin_m: 0.18,
+            landing_disc_radius_m: DEFAULT_LANDING_DISC_RADIUS_M,
             calibration: None,
             ransac_iterations: 200,
             seed: 0x5eed,

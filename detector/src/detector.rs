@@ -84,6 +84,12 @@ impl Detector {
         {
             return Err(ConfigError::Invalid("a3 angle set".into()));
         }
+        if !(config.landing_disc_radius_m.is_finite() && config.landing_disc_radius_m > 0.0) {
+            return Err(ConfigError::Invalid(format!(
+                "landing_disc_radius_m {}",
+                config.landing_disc_radius_m
+            )));
+        }
         if config.method == Method::A1 && config.calibration.is_none() {
             return Err(ConfigError::MissingCalibration);
         }
@@ -241,7 +247,7 @@ impl Detector {
             let landing = &mut self.landing;
             self.components
                 .for_each_significant_run(|v, u0, u1| landing.block_run(w, v, u0, u1));
-            let radius = 0.5 * (cfg.footprint_m + cfg.footprint_margin_m);
+            let radius = cfg.landing_disc_radius_m;
             r.landing_point = self.landing.finish(frame, radius);
         }
         (r.verdict, r.reason) = if invalid_attitude {

@@ -6,7 +6,7 @@
 //! (Felzenszwalb–Huttenlocher) over the block grid gives each free block's distance to the
 //! nearest blocked block, limited by the distance to the image border (the disc must be in
 //! view). The clearance in metres is that radius times depth/f at the block. The point is
-//! reported when the disc is at least the footprint plus margin across.
+//! reported when the disc radius is at least the landing disc radius.
 
 use crate::frame::DepthFrame;
 use crate::mask::{GROUND, UNKNOWN};
@@ -153,7 +153,7 @@ impl LandingSearch {
 }
 
 /// 1-D squared Euclidean distance transform of `f` into `d` (Felzenszwalb & Huttenlocher).
-fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+pub(crate) fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
     let n = f.len();
     if n == 0 {
         return;

@@ -41,6 +41,7 @@ pub mod frame;
 pub mod io;
 pub mod landing_point;
 pub mod lz;
+pub mod map;
 pub mod mask;
 pub mod ransac;
 pub mod realeval;

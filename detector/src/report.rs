@@ -33,7 +33,7 @@ pub struct DetectReport {
     pub obstacles: usize,
     /// Largest obstacle region, m².
     pub largest_obstacle_m2: f64,
-    /// The best landing point, if a footprint-sized disc fits.
+    /// The best landing point, if a disc of the landing disc radius fits.
     pub landing_point: Option<LandingPoint>,
     /// The ground curve.
     pub curve: Option<GroundCurve>,

@@ -42,7 +42,7 @@ pub struct DetectionResult {
     pub obstacles: usize,
     /// Area of the largest connected obstacle region, m².
     pub largest_obstacle_m2: f64,
-    /// The best landing point, when a disc of the footprint plus margin fits.
+    /// The best landing point, when a disc of the landing disc radius fits.
     pub landing_point: Option<LandingPoint>,
     /// Which exclusion rules removed envelope rows.
     pub exclusions: Exclusions,
