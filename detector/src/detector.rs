@@ -40,6 +40,7 @@ pub enum ConfigError {
 pub struct Detector {
     config: DetectorConfig,
     attitude: Attitude,
+    camera_height_m: Option<f64>,
     result: DetectionResult,
     stage: CurveStage,
     scorer: RollScorer,
@@ -97,6 +98,7 @@ impl Detector {
             result: DetectionResult::empty(config.method),
             config,
             attitude: Attitude::default(),
+            camera_height_m: None,
             stage: CurveStage::default(),
             scorer: RollScorer::default(),
             components: Components::default(),
@@ -121,6 +123,18 @@ impl Detector {
     /// Sets the attitude the `lz-attitude` method uses for following frames.
     pub fn set_attitude(&mut self, attitude: Attitude) {
         self.attitude = attitude;
+    }
+
+    /// Sets the camera's height above the ground for following frames (`None`: unknown, the
+    /// default). A height that is not finite and positive is taken as unknown. See
+    /// [`crate::prior`] for what the prior changes.
+    pub fn set_camera_height_m(&mut self, height_m: Option<f64>) {
+        self.camera_height_m = height_m.filter(|h| h.is_finite() && *h > 0.0);
+    }
+
+    /// The camera height prior in use, m.
+    pub fn camera_height_m(&self) -> Option<f64> {
+        self.camera_height_m
     }
 
     /// The last result.

@@ -461,13 +461,15 @@ impl TerrainMap {
 
     /// The landing spot: the centre of the largest disc of known ground at least `radius_m`
     /// in radius. Discs are compared up to twice the radius (beyond that every spot is roomy
-    /// enough) and ties go to the spot nearest `prefer_m`. With `current`, that spot is kept
-    /// while its disc still fits unless another is at least [`HYSTERESIS_M`] roomier.
+    /// enough) and ties go to the spot nearest `prefer_m`. Only centres within `area_m` of
+    /// `prefer_m` are candidates (the disc itself may reach beyond). With `current`, that spot
+    /// is kept while its disc still fits unless another is at least [`HYSTERESIS_M`] roomier.
     pub fn best_disc(
         &mut self,
         radius_m: f64,
         current: Option<[f64; 2]>,
         prefer_m: [f64; 2],
+        area_m: f64,
     ) -> Option<Disc> {
         self.distances();
         let cap = 2.0 * radius_m;
@@ -484,6 +486,9 @@ impl TerrainMap {
                 let score = clearance.min(cap);
                 let [cx, cy] = self.cell_center(ix, iy);
                 let near = (cx - prefer_m[0]).hypot(cy - prefer_m[1]);
+                if near > area_m {
+                    continue;
+                }
                 let better = match best {
                     None => true,
                     Some((s, n, _, _)) => score > s || (score == s && near < n),
@@ -498,7 +503,7 @@ impl TerrainMap {
             center_m: self.cell_center(ix, iy),
             clearance_m: self.clearance_of(ix, iy),
         };
-        if let Some(c) = current {
+        if let Some(c) = current.filter(|c| (c[0] - prefer_m[0]).hypot(c[1] - prefer_m[1]) <= area_m) {
             if let Some((cx, cy)) = self.cell_of(c[0], c[1]) {
                 let kept = self.clearance_of(cx, cy);
                 if kept >= radius_m && score < kept.min(cap) + HYSTERESIS_M {

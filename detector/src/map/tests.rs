@@ -32,7 +32,7 @@ fn a_cell_becomes_known_ground_after_three_views() {
     assert_eq!(class_at(&map, 0.0, 0.0), CellClass::Ground);
     // Unseen cells stay unknown.
     assert_eq!(class_at(&map, 5.0, 5.0), CellClass::Unknown);
-    let disc = map.best_disc(RADIUS, None, [0.0, 0.0]).unwrap();
+    let disc = map.best_disc(RADIUS, None, [0.0, 0.0], 10.0).unwrap();
     assert!(disc.clearance_m >= RADIUS);
     assert!(disc.center_m[0].hypot(disc.center_m[1]) < 0.1, "{disc:?}");
 }
@@ -45,7 +45,7 @@ fn an_obstacle_pushes_the_disc_away_by_at_least_its_radius() {
     let mut map = TerrainMap::new(MapConfig::default()).unwrap();
     fuse(&mut map, &f, &f.labels, &pose, 4);
     assert_eq!(class_at(&map, 0.3, 0.0), CellClass::Obstacle);
-    let disc = map.best_disc(RADIUS, None, [0.0, 0.0]).unwrap();
+    let disc = map.best_disc(RADIUS, None, [0.0, 0.0], 10.0).unwrap();
     // The box spans x 0.2..0.4, y -0.1..0.1: the disc must not reach it.
     let dx = (0.2 - disc.center_m[0]).max(disc.center_m[0] - 0.4).max(0.0);
     let dy = (disc.center_m[1].abs() - 0.1).max(0.0);
@@ -85,7 +85,7 @@ fn a_surface_off_the_ground_level_is_an_obstacle_even_when_the_frame_calls_it_gr
         let mut map = TerrainMap::new(MapConfig::default()).unwrap();
         fuse(&mut map, &f, &all_ground, &pose, 3);
         assert_eq!(class_at(&map, 0.0, 0.0), CellClass::Obstacle, "top {top}");
-        assert!(map.best_disc(RADIUS, None, [0.0, 0.0]).is_none());
+        assert!(map.best_disc(RADIUS, None, [0.0, 0.0], 10.0).is_none());
         assert!(map.height(map.cell_of(0.0, 0.0).unwrap().0, map.cell_of(0.0, 0.0).unwrap().1)
             .is_some_and(|z| (z - top).abs() < 0.02));
     }
@@ -97,14 +97,14 @@ fn the_current_spot_is_kept_unless_another_is_clearly_roomier() {
     let f = frame(&Scene::new(pose));
     let mut map = TerrainMap::new(MapConfig::default()).unwrap();
     fuse(&mut map, &f, &f.labels, &pose, 3);
-    let best = map.best_disc(RADIUS, None, [0.0, 0.0]).unwrap();
+    let best = map.best_disc(RADIUS, None, [0.0, 0.0], 10.0).unwrap();
     let near = [best.center_m[0] + 0.1, best.center_m[1]];
-    let kept = map.best_disc(RADIUS, Some(near), [0.0, 0.0]).unwrap();
+    let kept = map.best_disc(RADIUS, Some(near), [0.0, 0.0], 10.0).unwrap();
     assert_eq!(kept.center_m, near);
     // A spot whose disc no longer fits is dropped.
     let far = [1.0, 0.7];
     assert!(map.clearance_at(far[0], far[1]) < RADIUS);
-    let moved = map.best_disc(RADIUS, Some(far), [0.0, 0.0]).unwrap();
+    let moved = map.best_disc(RADIUS, Some(far), [0.0, 0.0], 10.0).unwrap();
     assert_ne!(moved.center_m, far);
 }
 
@@ -184,7 +184,7 @@ proptest! {
         prop_assert!(!map.update(&view, &mask[1..], &pose));
         let s = map.summary();
         prop_assert!(s.ground_cells + s.obstacle_cells + s.uncertain_cells <= s.cells[0] * s.cells[1]);
-        if let Some(d) = map.best_disc(0.3, Some([0.0, 0.0]), [0.0, 0.0]) {
+        if let Some(d) = map.best_disc(0.3, Some([0.0, 0.0], 10.0), [0.0, 0.0], 10.0) {
             prop_assert!(d.clearance_m >= 0.3);
             prop_assert_eq!(map.check_disc(d.center_m, 0.3).obstacle, 0);
         }

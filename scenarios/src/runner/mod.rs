@@ -15,7 +15,7 @@ pub mod mission;
 pub mod trajectory;
 pub mod vehicle;
 
-use crate::companion::{Companion, KeyFrame};
+use crate::companion::{CameraMount, Companion, KeyFrame, VehicleSetup};
 use crate::format::schema::Outcome;
 use crate::format::Scenario;
 use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
@@ -188,7 +188,27 @@ impl Clients {
                     c.companion.on_frame_ignored();
                 }
             } else if let Some(frame) = c.camera.poll(now) {
-                c.companion.on_frame(frame, now);
+                let k = &frame.intrinsics;
+                let intrinsics = detector::Intrinsics {
+                    fx: k.fx,
+                    fy: k.fy,
+                    cx: k.cx,
+                    cy: k.cy,
+                };
+                match detector::DepthFrame::new(
+                    &frame.depth_mm,
+                    frame.width as usize,
+                    frame.height as usize,
+                    intrinsics,
+                ) {
+                    Ok(view) => c.companion.on_frame(
+                        &view,
+                        frame.frame_index,
+                        frame.capture_time_s,
+                        now,
+                    ),
+                    Err(_) => c.companion.on_frame_ignored(),
+                }
             }
             c.companion.update(now);
         }
@@ -260,9 +280,17 @@ impl Runner {
                 let camera = Kinect::new(&file.world.scene(), camera_cfg, options.renderer, seed)
                     .map_err(|e| RunError::Companion(format!("depth camera: {e}")))?;
                 let start = file.vehicle.start_position_m;
+                let setup = VehicleSetup {
+                    mount: CameraMount {
+                        position_m: glam::DVec3::from_array(camera_cfg.mount.position_m),
+                        body_from_optical: camera_cfg.mount.body_from_optical(),
+                    },
+                    ground_below_vehicle_m: sim.plant().layout().com_height_above_feet_m(),
+                    landing_disc_radius_m: detector::config::DEFAULT_LANDING_DISC_RADIUS_M,
+                };
                 let companion = Companion::new(
                     cfg.clone(),
-                    camera_cfg.mount,
+                    setup,
                     VEHICLE_SYSTEM_ID,
                     [start[0], start[1]],
                 )
