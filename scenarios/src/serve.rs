@@ -297,6 +297,7 @@ pub fn serve(
         landsim_version: env!("CARGO_PKG_VERSION").to_string(),
         max_wall_lag_s: Some(max_lag_s),
         links: Some(session.transports.stats()),
+        map: None,
     };
     Ok(ServeOutput { result, samples })
 }

@@ -222,8 +222,8 @@ fn failed_checks(r: &RunResult) -> Option<String> {
     (!failed.is_empty()).then(|| failed.join("; "))
 }
 
-/// Writes result.json, trajectory.csv, flight.png, topdown.png and the companion's decision
-/// frames (depth + detector mask PNGs) into `dir`.
+/// Writes result.json, trajectory.csv, flight.png, topdown.png, the companion's map.png and
+/// decision frames (depth + detector mask PNGs) into `dir`.
 pub fn write_artifacts(
     dir: &Path,
     scene: &sim::scene::Scene,
@@ -238,6 +238,9 @@ pub fn write_artifacts(
         output.result.touchdown.as_ref().map(|t| t.position_m),
     )
     .map_err(|e| e.to_string())?;
+    if let Some(map) = &output.map {
+        report::map::write_map_png(&dir.join("map.png"), map)?;
+    }
     for kf in &output.key_frames {
         write_key_frame(dir, kf)?;
     }
@@ -264,9 +267,21 @@ fn write_key_frame(dir: &Path, kf: &KeyFrame) -> Result<(), String> {
 }
 
 fn write_png(path: &Path, w: u32, h: u32, depth: png::BitDepth, data: &[u8]) -> Result<(), String> {
+    write_png_as(path, w, h, png::ColorType::Grayscale, depth, data)
+}
+
+/// Writes a PNG atomically; errors name the path.
+pub(crate) fn write_png_as(
+    path: &Path,
+    w: u32,
+    h: u32,
+    color: png::ColorType,
+    depth: png::BitDepth,
+    data: &[u8],
+) -> Result<(), String> {
     landsim_files::write_atomic_with(path, |out| {
         let mut enc = png::Encoder::new(out, w, h);
-        enc.set_color(png::ColorType::Grayscale);
+        enc.set_color(color);
         enc.set_depth(depth);
         let mut writer = enc.write_header().map_err(std::io::Error::other)?;
         writer

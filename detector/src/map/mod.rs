@@ -118,7 +118,7 @@ pub enum CellClass {
 }
 
 /// A landing disc on the map.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Disc {
     /// Centre, world [x, y] m.
     pub center_m: [f64; 2],
@@ -146,7 +146,7 @@ impl DiscCheck {
 }
 
 /// Counts over the whole map, for reports.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MapSummary {
     /// Cell edge, m.
     pub cell_m: f64,

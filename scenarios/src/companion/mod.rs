@@ -150,6 +150,20 @@ impl Companion {
         &self.track
     }
 
+    /// The map's summary, the landing disc radius and the map's clearest disc in the search
+    /// area now.
+    pub fn map_report(&mut self) -> (crate::report::MapReport, Option<detector::map::Disc>) {
+        let disc = self.perception.best_disc();
+        (
+            crate::report::MapReport {
+                summary: self.perception.map().summary(),
+                landing_disc_radius_m: self.perception.disc_radius_m(),
+                best_disc: disc,
+            },
+            disc,
+        )
+    }
+
     /// The landing disc radius, m.
     pub fn landing_disc_radius_m(&self) -> f64 {
         self.perception.disc_radius_m()

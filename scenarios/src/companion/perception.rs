@@ -127,6 +127,13 @@ impl Perception {
         &self.map
     }
 
+    /// The map's clearest disc in the search area now (no hysteresis).
+    pub fn best_disc(&mut self) -> Option<Disc> {
+        let r = self.disc_radius_m();
+        self.map
+            .best_disc(r, None, self.center.to_array(), self.area_m)
+    }
+
     /// The last frame's detector mask.
     pub fn mask(&self) -> &[u8] {
         &self.mask

@@ -1,6 +1,7 @@
 //! What a run leaves behind: `result.json`, `trajectory.csv` and `flight.png`, each written
 //! atomically so an interrupted run never leaves a file that looks whole.
 
+pub mod map;
 pub mod plot;
 pub mod result;
 pub mod topdown;
@@ -9,7 +10,7 @@ use crate::runner::trajectory::{TrajectorySample, CSV_HEADER};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub use result::{CheckResult, Event, RunResult, TouchdownReport};
+pub use result::{CheckResult, Event, MapReport, RunResult, TouchdownReport};
 
 /// Errors writing a run's outputs; each names the file.
 #[derive(Debug, thiserror::Error)]

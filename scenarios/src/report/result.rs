@@ -92,6 +92,22 @@ pub struct RunResult {
     /// its receive budget, and refused (see `autopilot_shim::transport::budget`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub links: Option<Vec<autopilot_shim::transport::LinkStats>>,
+    /// Companion runs: the terrain map fused over the flight (cell size, frames fused, known
+    /// ground and obstacle cells and areas) and the landing disc chosen on it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map: Option<MapReport>,
+}
+
+/// The companion's terrain map at the end of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MapReport {
+    /// Counts over the map.
+    #[serde(flatten)]
+    pub summary: detector::map::MapSummary,
+    /// Radius of the disc that had to be known ground around the landing point, m.
+    pub landing_disc_radius_m: f64,
+    /// The map's clearest disc in the search area at the end, if any: centre and clearance.
+    pub best_disc: Option<detector::map::Disc>,
 }
 
 impl RunResult {

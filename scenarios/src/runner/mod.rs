@@ -97,6 +97,8 @@ pub struct RunOutput {
     pub samples: Vec<TrajectorySample>,
     /// The companion's decision frames (empty without a companion).
     pub key_frames: Vec<KeyFrame>,
+    /// The companion's terrain map for `map.png` (none without a companion).
+    pub map: Option<crate::report::map::MapPicture>,
 }
 
 /// The landing companion with its camera and its end of the link.
@@ -519,7 +521,22 @@ impl Runner {
             .companion
             .as_ref()
             .and_then(|c| c.companion.chosen_landing_point());
+        let (map_report, map) = match self.clients.companion.as_mut() {
+            Some(c) => {
+                let (report, disc) = c.companion.map_report();
+                let chosen = landing_point_m.map(|p| ([p[0], p[1]], report.landing_disc_radius_m));
+                let picture = crate::report::map::MapPicture::from_map(
+                    c.companion.map(),
+                    chosen.or(disc.map(|d| (d.center_m, report.landing_disc_radius_m))),
+                    c.companion.track(),
+                    touchdown.as_ref().map(|t| [t.position_m[0], t.position_m[1]]),
+                );
+                (Some(report), Some(picture))
+            }
+            None => (None, None),
+        };
         let result = RunResult {
+            map: map_report,
             scenario: self.name.clone(),
             seed: self.seed,
             passed,
@@ -547,6 +564,7 @@ impl Runner {
             result,
             samples: self.samples,
             key_frames,
+            map,
         })
     }
 }
