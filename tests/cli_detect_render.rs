@@ -92,6 +92,26 @@ fn detect_a_box_is_unsafe_and_exits_1() {
 }
 
 #[test]
+fn detect_with_the_height_prior_refuses_a_table_top_that_fills_the_view() {
+    let dir = tempfile::tempdir().unwrap();
+    let frame = dir.path().join("table.png");
+    // A table top 0.75 m high under a camera 2 m above the floor: the view is all table.
+    let table: Vec<u16> = floor_frame(false).iter().map(|z| z - 750).collect();
+    write_depth_png(&frame, 640, 480, &table);
+    let f = frame.to_str().unwrap();
+    assert_eq!(landsim(&["detect", f]).status.code(), Some(0), "no prior: a plane is ground");
+    let out = landsim(&["detect", f, "--height-m", "2", "--json"]);
+    assert_eq!(out.status.code(), Some(1));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["verdict"], "unsafe");
+    for bad in ["0", "-1", "nan", "inf"] {
+        let out = landsim(&["detect", f, "--height-m", bad]);
+        assert_eq!(out.status.code(), Some(2), "--height-m {bad}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--height-m"));
+    }
+}
+
+#[test]
 fn detect_bad_input_exits_2_with_a_reason() {
     let dir = tempfile::tempdir().unwrap();
     let not_png = dir.path().join("x.png");

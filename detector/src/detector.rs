@@ -13,7 +13,7 @@ use crate::roll::RollScorer;
 use crate::rotate::RowMap;
 use crate::vdisparity::VDisparity;
 use crate::verdict::{judge, Components, Reason, Verdict};
-use crate::{a3, lz};
+use crate::{a3, lz, prior};
 use thiserror::Error;
 
 /// A configuration the detector cannot run with.
@@ -234,7 +234,7 @@ impl Detector {
                 None => Model::None,
             },
         };
-        let counts = match &model {
+        let mut counts = match &model {
             Model::Rows(map) => classify::classify(
                 frame,
                 map,
@@ -249,9 +249,14 @@ impl Detector {
                 obstacle: 0,
             },
         };
+        let classified = !matches!(model, Model::None);
+        if let (true, Some(height_m)) = (classified, self.camera_height_m) {
+            if let Some(c) = prior::apply(frame, &mut r.mask, cfg, height_m) {
+                counts = c;
+            }
+        }
         r.set_fractions(&counts, w * h);
 
-        let classified = !matches!(model, Model::None);
         if classified {
             let min = cfg.min_obstacle_m;
             self.components.label(frame, &r.mask, 0.5 * min * min);

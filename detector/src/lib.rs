@@ -10,6 +10,8 @@
 //! - [`Method::Lz`] the landing-zone variant for a down-facing camera and
 //!   [`Method::LzAttitude`], the same with roll and pitch from the autopilot ([`lz`]);
 //! - baselines [`Method::VDisparity`] ([`vdisparity`]) and [`Method::Ransac`] ([`ransac`]);
+//! - the camera height prior that keeps an elevated surface from being taken for the ground
+//!   ([`prior`]);
 //! - the verdict with an obstacle size filter ([`verdict`]) and the best landing point
 //!   ([`landing_point`]); evaluation against labels ([`eval`]); PNG input/output ([`io`]);
 //!   geometry-built test frames ([`synth`]).
@@ -43,6 +45,7 @@ pub mod landing_point;
 pub mod lz;
 pub mod map;
 pub mod mask;
+pub mod prior;
 pub mod ransac;
 pub mod realeval;
 pub mod report;

@@ -177,6 +177,53 @@ pub fn down_obstacles() -> Vec<NamedScene> {
     ]
 }
 
+/// Down-facing views dominated by a surface above the floor (a platform 25 cm high, a desk or
+/// a table 75 cm high) filling most or all of the view, 2 m above the floor: the largest plane
+/// in view is not the ground. All unsafe.
+pub fn down_elevated() -> Vec<NamedScene> {
+    let with = |(s, a): (Scene, Attitude), f: &dyn Fn(Scene) -> Scene| (f(s), a);
+    vec![
+        named(
+            "platform 25 cm, floor on one side",
+            with(down(2.0, -3.0), &|s| {
+                s.with(Shape::block(-0.9, 0.0, 2.4, 4.0, 0.25))
+            }),
+            true,
+        ),
+        named(
+            "platform 25 cm filling the view",
+            with(down(-3.0, 4.0), &|s| {
+                s.with(Shape::block(0.0, 0.0, 6.0, 6.0, 0.25))
+            }),
+            true,
+        ),
+        named(
+            "desk 75 cm, floor on two sides",
+            with(down(4.0, 2.0), &|s| {
+                s.with(Shape::block(0.3, 0.3, 2.0, 1.6, 0.75))
+            }),
+            true,
+        ),
+        named(
+            "table 75 cm filling the view",
+            with(down(-2.0, -5.0), &|s| {
+                s.with(Shape::block(0.0, 0.0, 4.0, 4.0, 0.75))
+            }),
+            true,
+        ),
+        named(
+            "step 25 cm across the view",
+            with(down(0.0, 6.0), &|s| {
+                s.with(Shape::Box {
+                    min: [-6.0, -6.0, 0.0],
+                    max: [6.0, 0.1, 0.25],
+                })
+            }),
+            true,
+        ),
+    ]
+}
+
 /// Mount of the forward-looking camera: height (m), pitch down (degrees).
 pub const FORWARD_MOUNT: (f64, f64) = (0.6, 28.0);
 

@@ -40,6 +40,11 @@ pub struct DetectArgs {
     /// Vehicle pitch at capture, degrees in [-90, 90], nose up positive (lz-attitude).
     #[arg(long, allow_hyphen_values = true, value_parser = args::real(args::PITCH_DEG))]
     pub pitch_deg: Option<f64>,
+    /// Camera height above the ground, m, in (0, 1000]: a down-facing view whose largest
+    /// plane lies off this height (a table top, a platform, the floor of a drop-off) labels
+    /// that plane obstacle and the floor ground (see detector::prior). Default: no prior.
+    #[arg(long, allow_hyphen_values = true, value_parser = args::real(limits::SIZE_M))]
+    pub height_m: Option<f64>,
     /// Ground-only depth PNG to calibrate A1's reference curve.
     #[arg(long)]
     pub calibration: Option<PathBuf>,
@@ -102,6 +107,7 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<Verdict> {
     };
     let mut det = Detector::new(config)
         .map_err(|e| bad_input(format!("{e} (give --calibration GROUND.png)")))?;
+    det.set_camera_height_m(args.height_m);
     let result = match attitude {
         Some(a) => det.detect_with_attitude(&frame, a),
         None => det.detect(&frame),
