@@ -99,7 +99,11 @@ fn detect_with_the_height_prior_refuses_a_table_top_that_fills_the_view() {
     let table: Vec<u16> = floor_frame(false).iter().map(|z| z - 750).collect();
     write_depth_png(&frame, 640, 480, &table);
     let f = frame.to_str().unwrap();
-    assert_eq!(landsim(&["detect", f]).status.code(), Some(0), "no prior: a plane is ground");
+    assert_eq!(
+        landsim(&["detect", f]).status.code(),
+        Some(0),
+        "no prior: a plane is ground"
+    );
     let out = landsim(&["detect", f, "--height-m", "2", "--json"]);
     assert_eq!(out.status.code(), Some(1));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -27,6 +27,19 @@ const REQUIRED: &[&str] = &[
     "no_safe_zone",
     "sloped_ground",
     "sunlit_patches",
+    // The landing-disc and terrain-map issue: scenes a new user tried.
+    "desk_far_side",
+    "table_fills_view",
+    "low_boxes_steps",
+    "narrow_aisle",
+    "poles",
+    "trench",
+    "strong_wind",
+    "low_search_clutter",
+    "qvga_camera",
+    "marble_mats_sun",
+    "dense_clutter",
+    "far_yawed_start",
 ];
 
 #[test]
@@ -75,6 +88,18 @@ fn the_library_lands_safely_on_three_seeds() {
             assert!(
                 artifacts.join(f).is_file(),
                 "{f} in {}",
+                artifacts.display()
+            );
+        }
+        // Companion runs also leave the terrain map and its summary.
+        let result: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(artifacts.join("result.json")).unwrap())
+                .unwrap();
+        if let Some(map) = result.get("map") {
+            assert!(map["frames"].as_u64().unwrap() > 0, "{map}");
+            assert!(
+                artifacts.join("map.png").is_file(),
+                "{}",
                 artifacts.display()
             );
         }

@@ -41,6 +41,7 @@ pub struct Detector {
     config: DetectorConfig,
     attitude: Attitude,
     camera_height_m: Option<f64>,
+    near_floor: Vec<f64>,
     result: DetectionResult,
     stage: CurveStage,
     scorer: RollScorer,
@@ -99,6 +100,7 @@ impl Detector {
             config,
             attitude: Attitude::default(),
             camera_height_m: None,
+            near_floor: Vec::new(),
             stage: CurveStage::default(),
             scorer: RollScorer::default(),
             components: Components::default(),
@@ -251,7 +253,7 @@ impl Detector {
         };
         let classified = !matches!(model, Model::None);
         if let (true, Some(height_m)) = (classified, self.camera_height_m) {
-            if let Some(c) = prior::apply(frame, &mut r.mask, cfg, height_m) {
+            if let Some(c) = prior::apply(frame, &mut r.mask, cfg, height_m, &mut self.near_floor) {
                 counts = c;
             }
         }

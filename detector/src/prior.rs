@@ -67,12 +67,13 @@ fn ground_plane(frame: &DepthFrame<'_>, mask: &[u8], max_mm: u16) -> Option<(Vec
 }
 
 /// Applies the prior `height_m` to `mask` (see the module doc); returns the new counts when
-/// it relabelled the frame.
+/// it relabelled the frame. `near_floor` is a reused buffer.
 pub(crate) fn apply(
     frame: &DepthFrame<'_>,
     mask: &mut [u8],
     cfg: &DetectorConfig,
     height_m: f64,
+    near_floor: &mut Vec<f64>,
 ) -> Option<Counts> {
     let max = cfg.max_depth_mm;
     let (normal, d) = ground_plane(frame, mask, max)?;
@@ -80,7 +81,7 @@ pub(crate) fn apply(
         return None;
     }
     let (w, h) = (frame.width(), frame.height());
-    let mut near_floor: Vec<f64> = Vec::new();
+    near_floor.clear();
     for v in (0..h).step_by(STRIDE) {
         let row = frame.row(v);
         for u in (0..w).step_by(STRIDE) {

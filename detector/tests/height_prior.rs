@@ -71,4 +71,3 @@ fn a_prior_that_is_not_finite_and_positive_is_no_prior() {
         assert_eq!(det.camera_height_m(), None);
     }
 }
-

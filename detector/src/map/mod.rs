@@ -345,11 +345,7 @@ impl TerrainMap {
             let yn = (v as f64 - k.cy) / k.fy;
             // World direction of (u = cx, v) per metre of depth, and its change per unit of
             // the normalised x.
-            let base = [
-                ay[0] * yn + az[0],
-                ay[1] * yn + az[1],
-                ay[2] * yn + az[2],
-            ];
+            let base = [ay[0] * yn + az[0], ay[1] * yn + az[1], ay[2] * yn + az[2]];
             let drow = frame.row(v);
             let mrow = &mask[v * w..(v + 1) * w];
             for u in (0..w).step_by(s) {
@@ -503,7 +499,9 @@ impl TerrainMap {
             center_m: self.cell_center(ix, iy),
             clearance_m: self.clearance_of(ix, iy),
         };
-        if let Some(c) = current.filter(|c| (c[0] - prefer_m[0]).hypot(c[1] - prefer_m[1]) <= area_m) {
+        if let Some(c) =
+            current.filter(|c| (c[0] - prefer_m[0]).hypot(c[1] - prefer_m[1]) <= area_m)
+        {
             if let Some((cx, cy)) = self.cell_of(c[0], c[1]) {
                 let kept = self.clearance_of(cx, cy);
                 if kept >= radius_m && score < kept.min(cap) + HYSTERESIS_M {

@@ -47,9 +47,14 @@ fn an_obstacle_pushes_the_disc_away_by_at_least_its_radius() {
     assert_eq!(class_at(&map, 0.3, 0.0), CellClass::Obstacle);
     let disc = map.best_disc(RADIUS, None, [0.0, 0.0], 10.0).unwrap();
     // The box spans x 0.2..0.4, y -0.1..0.1: the disc must not reach it.
-    let dx = (0.2 - disc.center_m[0]).max(disc.center_m[0] - 0.4).max(0.0);
+    let dx = (0.2 - disc.center_m[0])
+        .max(disc.center_m[0] - 0.4)
+        .max(0.0);
     let dy = (disc.center_m[1].abs() - 0.1).max(0.0);
-    assert!(dx.hypot(dy) >= RADIUS - 0.5 * map.config().cell_m, "{disc:?}");
+    assert!(
+        dx.hypot(dy) >= RADIUS - 0.5 * map.config().cell_m,
+        "{disc:?}"
+    );
     let check = map.check_disc([0.3, 0.0], RADIUS);
     assert!(check.obstacle > 0);
 }
@@ -86,7 +91,11 @@ fn a_surface_off_the_ground_level_is_an_obstacle_even_when_the_frame_calls_it_gr
         fuse(&mut map, &f, &all_ground, &pose, 3);
         assert_eq!(class_at(&map, 0.0, 0.0), CellClass::Obstacle, "top {top}");
         assert!(map.best_disc(RADIUS, None, [0.0, 0.0], 10.0).is_none());
-        assert!(map.height(map.cell_of(0.0, 0.0).unwrap().0, map.cell_of(0.0, 0.0).unwrap().1)
+        assert!(map
+            .height(
+                map.cell_of(0.0, 0.0).unwrap().0,
+                map.cell_of(0.0, 0.0).unwrap().1
+            )
             .is_some_and(|z| (z - top).abs() < 0.02));
     }
 }
@@ -118,7 +127,10 @@ fn a_new_obstacle_turns_known_ground_into_obstacle_within_two_views() {
     assert_eq!(map.check_disc([0.0, 0.0], RADIUS).obstacle, 0);
     fuse(&mut map, &blocked, &blocked.labels, &pose, 1);
     let once = map.check_disc([0.0, 0.0], RADIUS);
-    assert!(once.ground < once.cells, "no longer all ground after one view");
+    assert!(
+        once.ground < once.cells,
+        "no longer all ground after one view"
+    );
     fuse(&mut map, &blocked, &blocked.labels, &pose, 1);
     assert!(map.check_disc([0.0, 0.0], RADIUS).obstacle > 0);
 }
@@ -184,7 +196,7 @@ proptest! {
         prop_assert!(!map.update(&view, &mask[1..], &pose));
         let s = map.summary();
         prop_assert!(s.ground_cells + s.obstacle_cells + s.uncertain_cells <= s.cells[0] * s.cells[1]);
-        if let Some(d) = map.best_disc(0.3, Some([0.0, 0.0], 10.0), [0.0, 0.0], 10.0) {
+        if let Some(d) = map.best_disc(0.3, Some([0.0, 0.0]), [0.0, 0.0], 10.0) {
             prop_assert!(d.clearance_m >= 0.3);
             prop_assert_eq!(map.check_disc(d.center_m, 0.3).obstacle, 0);
         }

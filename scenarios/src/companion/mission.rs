@@ -428,7 +428,13 @@ impl Mission {
         }
         if flying && self.state != State::Takeoff && !t.armed && t.on_ground {
             // The autopilot landed on its own (a failsafe, or a ground station's command).
-            return self.decide(now, None, None, State::Done, "the vehicle landed and disarmed");
+            return self.decide(
+                now,
+                None,
+                None,
+                State::Done,
+                "the vehicle landed and disarmed",
+            );
         }
         let search_alt = self.cfg.search_altitude_m;
         match self.state {

@@ -32,10 +32,10 @@ use detector::map::TerrainMap;
 use detector::DepthFrame;
 use glam::DVec2;
 use mavlink::dialects::ardupilotmega::MavMessage;
-pub use mission::{search_points, Decision, State};
 use mission::Mission;
-pub use perception::{CameraMount, VehiclePose};
+pub use mission::{search_points, Decision, State};
 use perception::Perception;
+pub use perception::{CameraMount, VehiclePose};
 use telemetry::VehicleTelemetry;
 
 /// The depth frame and detector mask of a decision, for the artifacts folder.
@@ -246,7 +246,13 @@ impl Companion {
 
     /// Judges one delivered depth frame, index `frame_index`, whose shutter opened at
     /// `capture_time_s`.
-    pub fn on_frame(&mut self, frame: &DepthFrame<'_>, frame_index: u64, capture_time_s: f64, now: f64) {
+    pub fn on_frame(
+        &mut self,
+        frame: &DepthFrame<'_>,
+        frame_index: u64,
+        capture_time_s: f64,
+        now: f64,
+    ) {
         self.frames_seen += 1;
         if !self.wants_frames() {
             return;

@@ -190,14 +190,12 @@ impl Perception {
             self.map.update(frame, &self.mask, &map_pose);
         }
         let radius = self.disc_radius_m();
-        let candidate = self
-            .map
-            .best_disc(
-                radius,
-                target.map(|t| t.to_array()),
-                self.center.to_array(),
-                self.area_m,
-            );
+        let candidate = self.map.best_disc(
+            radius,
+            target.map(|t| t.to_array()),
+            self.center.to_array(),
+            self.area_m,
+        );
         let target = target.map(|t| {
             let check = self.map.check_disc(t.to_array(), radius);
             TargetCheck {

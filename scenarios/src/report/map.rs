@@ -159,7 +159,13 @@ mod tests {
         };
         let (w, h, img) = p.render();
         assert_eq!((w, h), (12, 6));
-        let at = |u: usize, v: usize| [img[(v * w + u) * 3], img[(v * w + u) * 3 + 1], img[(v * w + u) * 3 + 2]];
+        let at = |u: usize, v: usize| {
+            [
+                img[(v * w + u) * 3],
+                img[(v * w + u) * 3 + 1],
+                img[(v * w + u) * 3 + 2],
+            ]
+        };
         // Cell (1, 0) is in the bottom row of the picture (north up).
         assert_eq!(at(4, 5), OBSTACLE_RGB);
         assert_eq!(at(7, 5), UNKNOWN_RGB);

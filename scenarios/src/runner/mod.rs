@@ -203,12 +203,10 @@ impl Clients {
                     frame.height as usize,
                     intrinsics,
                 ) {
-                    Ok(view) => c.companion.on_frame(
-                        &view,
-                        frame.frame_index,
-                        frame.capture_time_s,
-                        now,
-                    ),
+                    Ok(view) => {
+                        c.companion
+                            .on_frame(&view, frame.frame_index, frame.capture_time_s, now)
+                    }
                     Err(_) => c.companion.on_frame_ignored(),
                 }
             }
@@ -290,13 +288,9 @@ impl Runner {
                     ground_below_vehicle_m: sim.plant().layout().com_height_above_feet_m(),
                     landing_disc_radius_m: detector::config::DEFAULT_LANDING_DISC_RADIUS_M,
                 };
-                let companion = Companion::new(
-                    cfg.clone(),
-                    setup,
-                    VEHICLE_SYSTEM_ID,
-                    [start[0], start[1]],
-                )
-                .map_err(RunError::Companion)?;
+                let companion =
+                    Companion::new(cfg.clone(), setup, VEHICLE_SYSTEM_ID, [start[0], start[1]])
+                        .map_err(RunError::Companion)?;
                 Some(CompanionClient {
                     companion,
                     camera,
@@ -529,7 +523,9 @@ impl Runner {
                     c.companion.map(),
                     chosen.or(disc.map(|d| (d.center_m, report.landing_disc_radius_m))),
                     c.companion.track(),
-                    touchdown.as_ref().map(|t| [t.position_m[0], t.position_m[1]]),
+                    touchdown
+                        .as_ref()
+                        .map(|t| [t.position_m[0], t.position_m[1]]),
                 );
                 (Some(report), Some(picture))
             }

@@ -163,7 +163,12 @@ fn a_spot_that_stays_unclear_sends_the_search_on_or_after_the_budget_falls_back(
         }
         if last {
             assert_eq!(m.state(), State::ReturnHome);
-            assert!(m.decisions().last().unwrap().reason.contains("no safe landing zone"));
+            assert!(m
+                .decisions()
+                .last()
+                .unwrap()
+                .reason
+                .contains("no safe landing zone"));
         } else {
             assert_eq!(m.state(), State::Transit { index: 1 });
         }
@@ -192,7 +197,12 @@ fn an_obstacle_under_the_descent_climbs_back_and_the_blind_height_lands() {
             last: false
         }
     );
-    assert!(m.decisions().last().unwrap().reason.contains("climbing back"));
+    assert!(m
+        .decisions()
+        .last()
+        .unwrap()
+        .reason
+        .contains("climbing back"));
     let mut m = mission_in(State::Descend { target, bad: 0 });
     let mut low = seen(3, Some([1.0, 0.0]), Some(CLEAR));
     low.height_above_ground_m = m.cfg.blind_height_m - 0.01;
@@ -243,7 +253,11 @@ fn search_points_start_at_the_centre_and_stay_inside() {
     let c = DVec2::new(1.0, -2.0);
     let pts = search_points(c, 2.0, 1.0);
     assert_eq!(pts[0], c);
-    assert_eq!(pts.len(), 13, "the 13 grid points within radius 2 of step 1");
+    assert_eq!(
+        pts.len(),
+        13,
+        "the 13 grid points within radius 2 of step 1"
+    );
     assert!(pts.iter().all(|p| p.distance(c) <= 2.0 + 1e-9));
     assert!(pts
         .windows(2)
