@@ -57,6 +57,10 @@ pub struct KeyFrame {
 
 /// Keep at most this many key frames (a long search would otherwise hoard memory).
 const MAX_KEY_FRAMES: usize = 24;
+/// In flight between points (transit, reposition) only every this-many-th delivered frame is
+/// used: 5 Hz at the Kinect's 30 Hz is still a view every 20 cm at 1 m/s, and the frames a
+/// simulator need not render are most of a search's.
+const FLIGHT_FRAME_DIVISOR: u64 = 6;
 /// Keep this much pose history, seconds (frames arrive tens of milliseconds after their
 /// shutter).
 const POSE_HISTORY_S: f64 = 1.0;
@@ -215,11 +219,17 @@ impl Companion {
         self.mission.update(&self.telemetry, now);
     }
 
-    /// Whether the companion is in a state that uses depth frames (flight over the search
-    /// area, assess, confirm, descend). In the others it ignores them, so a simulator need
-    /// not render them.
+    /// Whether the companion will use the next delivered frame: in assess, confirm and descend
+    /// every frame, in flight between points one in [`FLIGHT_FRAME_DIVISOR`] (fused into the
+    /// map), otherwise none. A simulator need not render the others.
     pub fn wants_frames(&self) -> bool {
-        self.mission.state().wants_frames()
+        let state = self.mission.state();
+        match state {
+            State::Transit { .. } | State::Reposition { .. } => {
+                self.frames_seen.is_multiple_of(FLIGHT_FRAME_DIVISOR)
+            }
+            _ => state.wants_frames(),
+        }
     }
 
     /// Counts a delivered frame the companion did not look at (see [`Companion::wants_frames`]).
@@ -253,8 +263,9 @@ impl Companion {
         capture_time_s: f64,
         now: f64,
     ) {
+        let wanted = self.wants_frames();
         self.frames_seen += 1;
-        if !self.wants_frames() {
+        if !wanted {
             return;
         }
         let pose = self.pose_at(capture_time_s);
