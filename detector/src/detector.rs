@@ -13,7 +13,7 @@ use crate::roll::RollScorer;
 use crate::rotate::RowMap;
 use crate::vdisparity::VDisparity;
 use crate::verdict::{judge, Components, Reason, Verdict};
-use crate::{a3, lz};
+use crate::{a3, lz, prior};
 use thiserror::Error;
 
 /// A configuration the detector cannot run with.
@@ -40,6 +40,8 @@ pub enum ConfigError {
 pub struct Detector {
     config: DetectorConfig,
     attitude: Attitude,
+    camera_height_m: Option<f64>,
+    near_floor: Vec<f64>,
     result: DetectionResult,
     stage: CurveStage,
     scorer: RollScorer,
@@ -97,6 +99,8 @@ impl Detector {
             result: DetectionResult::empty(config.method),
             config,
             attitude: Attitude::default(),
+            camera_height_m: None,
+            near_floor: Vec::new(),
             stage: CurveStage::default(),
             scorer: RollScorer::default(),
             components: Components::default(),
@@ -121,6 +125,18 @@ impl Detector {
     /// Sets the attitude the `lz-attitude` method uses for following frames.
     pub fn set_attitude(&mut self, attitude: Attitude) {
         self.attitude = attitude;
+    }
+
+    /// Sets the camera's height above the ground for following frames (`None`: unknown, the
+    /// default). A height that is not finite and positive is taken as unknown. See
+    /// [`crate::prior`] for what the prior changes.
+    pub fn set_camera_height_m(&mut self, height_m: Option<f64>) {
+        self.camera_height_m = height_m.filter(|h| h.is_finite() && *h > 0.0);
+    }
+
+    /// The camera height prior in use, m.
+    pub fn camera_height_m(&self) -> Option<f64> {
+        self.camera_height_m
     }
 
     /// The last result.
@@ -220,7 +236,7 @@ impl Detector {
                 None => Model::None,
             },
         };
-        let counts = match &model {
+        let mut counts = match &model {
             Model::Rows(map) => classify::classify(
                 frame,
                 map,
@@ -235,9 +251,14 @@ impl Detector {
                 obstacle: 0,
             },
         };
+        let classified = !matches!(model, Model::None);
+        if let (true, Some(height_m)) = (classified, self.camera_height_m) {
+            if let Some(c) = prior::apply(frame, &mut r.mask, cfg, height_m, &mut self.near_floor) {
+                counts = c;
+            }
+        }
         r.set_fractions(&counts, w * h);
 
-        let classified = !matches!(model, Model::None);
         if classified {
             let min = cfg.min_obstacle_m;
             self.components.label(frame, &r.mask, 0.5 * min * min);

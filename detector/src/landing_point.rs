@@ -154,7 +154,7 @@ impl LandingSearch {
 }
 
 /// 1-D squared Euclidean distance transform of `f` into `d` (Felzenszwalb & Huttenlocher).
-fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+pub(crate) fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
     let n = f.len();
     if n == 0 {
         return;

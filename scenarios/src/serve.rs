@@ -320,6 +320,7 @@ pub fn serve(
         links: Some(session.transports.stats()),
         autopilot: crate::report::SHIM_AUTOPILOT.to_string(),
         firmware: None,
+        map: None,
     };
     Ok(ServeOutput { result, samples })
 }

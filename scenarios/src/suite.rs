@@ -417,7 +417,8 @@ fn failed_checks(r: &RunResult) -> Option<String> {
 }
 
 /// Writes topdown.png, the companion's decision frames (the raw 16-bit depth PNG, a colour
-/// preview and the detector mask), then trajectory.csv, flight.png and, last, result.json
+/// preview and the detector mask), the companion's map.png, then trajectory.csv, flight.png
+/// and, last, result.json
 /// into `dir`: a folder holding `result.json` is complete.
 pub fn write_artifacts(
     dir: &Path,
@@ -434,6 +435,9 @@ pub fn write_artifacts(
         output.result.touchdown.as_ref().and_then(|t| t.clearance_m),
     )
     .map_err(|e| e.to_string())?;
+    if let Some(map) = &output.map {
+        report::map::write_map_png(&dir.join("map.png"), map)?;
+    }
     for kf in &output.key_frames {
         write_key_frame(dir, kf)?;
     }
@@ -553,7 +557,7 @@ fn write_key_frame(dir: &Path, kf: &KeyFrame) -> Result<(), String> {
     )
 }
 
-fn write_png(
+pub(crate) fn write_png(
     path: &Path,
     w: u32,
     h: u32,

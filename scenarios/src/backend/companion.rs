@@ -68,6 +68,7 @@ impl CompanionLink {
         scenario: &Scenario,
         seed: u64,
         address: &str,
+        plant: &Plant,
     ) -> Result<Option<CompanionLink>, BackendError> {
         let file = &scenario.file;
         let (Some(cfg), Some(camera_cfg)) = (&file.companion, &file.sensors.depth_camera) else {
@@ -77,14 +78,9 @@ impl CompanionLink {
         let camera = Kinect::new(&file.world.scene(), camera_cfg, RendererChoice::Auto, seed)
             .map_err(|e| fail(format!("depth camera: {e}")))?;
         let start = file.vehicle.start_position_m;
-        let companion = Companion::new(
-            cfg.clone(),
-            cfg.landing_disc_radius_m(&file.vehicle.airframe),
-            camera_cfg.mount,
-            VEHICLE_SYSTEM_ID,
-            [start[0], start[1]],
-        )
-        .map_err(fail)?;
+        let setup = crate::runner::companion_setup(cfg, camera_cfg, &file.vehicle.airframe, plant);
+        let companion = Companion::new(cfg.clone(), setup, VEHICLE_SYSTEM_ID, [start[0], start[1]])
+            .map_err(fail)?;
         let period_ticks = (camera.period_s() * f64::from(PHYSICS_HZ)).round().max(1.0) as u64;
         Ok(Some(CompanionLink {
             companion,
@@ -126,7 +122,7 @@ impl CompanionLink {
         }
         if self.companion.wants_frames() {
             if let Some(frame) = self.camera.poll(now) {
-                self.companion.on_frame(frame, now);
+                crate::runner::feed_frame(&mut self.companion, frame, now);
             }
         } else if self.camera.skip_due(now) {
             self.companion.on_frame_ignored();

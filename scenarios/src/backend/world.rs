@@ -268,6 +268,7 @@ impl FirmwareWorld {
             .companion
             .as_ref()
             .map(|c| c.companion.landing_disc_radius_m());
+        let map = self.companion.as_mut().map(|c| c.companion.map_report().0);
         if let Some(c) = self.companion.take() {
             let (events, point, _frames) = c.finish();
             self.events.extend(events);
@@ -315,6 +316,7 @@ impl FirmwareWorld {
             autopilot: autopilot.to_string(),
             firmware: Some(self.stats),
             landing_disc_radius_m,
+            map,
         };
         ServeOutput {
             result,

@@ -2,6 +2,7 @@
 //! atomically so an interrupted run never leaves a file that looks whole.
 
 pub mod html;
+pub mod map;
 pub mod plot;
 pub mod result;
 pub mod topdown;
@@ -10,7 +11,9 @@ use crate::runner::trajectory::{TrajectorySample, CSV_HEADER};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub use result::{CheckResult, Event, FirmwareStats, RunResult, TouchdownReport, SHIM_AUTOPILOT};
+pub use result::{
+    CheckResult, Event, FirmwareStats, MapReport, RunResult, TouchdownReport, SHIM_AUTOPILOT,
+};
 
 /// Errors writing a run's outputs; each names the file.
 #[derive(Debug, thiserror::Error)]

@@ -118,6 +118,10 @@ pub struct RunResult {
     /// Real firmware only: what crossed the lockstep interface and what was refused.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub firmware: Option<FirmwareStats>,
+    /// Companion runs: the terrain map fused over the flight (cell size, frames fused, known
+    /// ground and obstacle cells and areas) and the landing disc chosen on it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map: Option<MapReport>,
 }
 
 fn shim_name() -> String {
@@ -149,6 +153,18 @@ pub struct FirmwareStats {
     pub out_of_range_commands: u64,
     /// The longest wall-clock wait for the firmware's next packet once it had connected, s.
     pub max_wait_s: f64,
+}
+
+/// The companion's terrain map at the end of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MapReport {
+    /// Counts over the map.
+    #[serde(flatten)]
+    pub summary: detector::map::MapSummary,
+    /// Radius of the disc that had to be known ground around the landing point, m.
+    pub landing_disc_radius_m: f64,
+    /// The map's clearest disc in the search area at the end, if any: centre and clearance.
+    pub best_disc: Option<detector::map::Disc>,
 }
 
 impl RunResult {

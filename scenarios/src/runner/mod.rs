@@ -15,7 +15,7 @@ pub mod mission;
 pub mod trajectory;
 pub mod vehicle;
 
-use crate::companion::{Companion, KeyFrame};
+use crate::companion::{CameraMount, Companion, KeyFrame, VehicleSetup};
 use crate::format::schema::Outcome;
 use crate::format::Scenario;
 use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
@@ -96,6 +96,8 @@ pub struct RunOutput {
     pub samples: Vec<TrajectorySample>,
     /// The companion's decision frames (empty without a companion).
     pub key_frames: Vec<KeyFrame>,
+    /// The companion's terrain map for `map.png` (none without a companion).
+    pub map: Option<crate::report::map::MapPicture>,
 }
 
 /// The landing companion with its camera and its end of the link.
@@ -187,7 +189,7 @@ impl Clients {
                     c.companion.on_frame_ignored();
                 }
             } else if let Some(frame) = c.camera.poll(now) {
-                c.companion.on_frame(frame, now);
+                feed_frame(&mut c.companion, frame, now);
             }
             c.companion.update(now);
         }
@@ -262,14 +264,10 @@ impl Runner {
                 let camera = Kinect::new(&file.world.scene(), camera_cfg, options.renderer, seed)
                     .map_err(|e| RunError::Companion(format!("depth camera: {e}")))?;
                 let start = file.vehicle.start_position_m;
-                let companion = Companion::new(
-                    cfg.clone(),
-                    cfg.landing_disc_radius_m(&file.vehicle.airframe),
-                    camera_cfg.mount,
-                    VEHICLE_SYSTEM_ID,
-                    [start[0], start[1]],
-                )
-                .map_err(RunError::Companion)?;
+                let setup = companion_setup(cfg, camera_cfg, &file.vehicle.airframe, sim.plant());
+                let companion =
+                    Companion::new(cfg.clone(), setup, VEHICLE_SYSTEM_ID, [start[0], start[1]])
+                        .map_err(RunError::Companion)?;
                 Some(CompanionClient {
                     companion,
                     camera,
@@ -508,7 +506,24 @@ impl Runner {
             .companion
             .as_ref()
             .and_then(|c| c.companion.chosen_landing_point());
+        let (map_report, map) = match self.clients.companion.as_mut() {
+            Some(c) => {
+                let (report, disc) = c.companion.map_report();
+                let chosen = landing_point_m.map(|p| ([p[0], p[1]], report.landing_disc_radius_m));
+                let picture = crate::report::map::MapPicture::from_map(
+                    c.companion.map(),
+                    chosen.or(disc.map(|d| (d.center_m, report.landing_disc_radius_m))),
+                    c.companion.track(),
+                    touchdown
+                        .as_ref()
+                        .map(|t| [t.position_m[0], t.position_m[1]]),
+                );
+                (Some(report), Some(picture))
+            }
+            None => (None, None),
+        };
         let result = RunResult {
+            map: map_report,
             scenario: self.name.clone(),
             seed: self.seed,
             passed,
@@ -543,6 +558,7 @@ impl Runner {
             result,
             samples: self.samples,
             key_frames,
+            map,
         })
     }
 }
@@ -651,4 +667,44 @@ pub fn describe_crash(crash: &sim::plant::Crash, scene: &sim::scene::Scene) -> S
 /// Loads nothing, runs `scenario` to the end with `options`.
 pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunOutput, RunError> {
     Runner::new(scenario, options)?.run_to_end()
+}
+
+/// What the companion is told about the vehicle it flies: the camera mount, the height of
+/// its centre above its feet and the landing disc derived from its airframe
+/// ([`crate::companion::config::CompanionConfig::landing_disc_radius_m`]).
+pub(crate) fn companion_setup(
+    cfg: &crate::companion::config::CompanionConfig,
+    camera_cfg: &sim::kinect::KinectConfig,
+    airframe: &sim::plant::AirframeParams,
+    plant: &Plant,
+) -> VehicleSetup {
+    VehicleSetup {
+        mount: CameraMount {
+            position_m: glam::DVec3::from_array(camera_cfg.mount.position_m),
+            body_from_optical: camera_cfg.mount.body_from_optical(),
+        },
+        ground_below_vehicle_m: plant.layout().com_height_above_feet_m(),
+        landing_disc_radius_m: cfg.landing_disc_radius_m(airframe),
+    }
+}
+
+/// Hands a delivered Kinect frame to the companion as the detector's frame (a frame the
+/// detector cannot take is counted as ignored).
+pub(crate) fn feed_frame(companion: &mut Companion, frame: &sim::kinect::DepthFrame, now: f64) {
+    let k = &frame.intrinsics;
+    let intrinsics = detector::Intrinsics {
+        fx: k.fx,
+        fy: k.fy,
+        cx: k.cx,
+        cy: k.cy,
+    };
+    match detector::DepthFrame::new(
+        &frame.depth_mm,
+        frame.width as usize,
+        frame.height as usize,
+        intrinsics,
+    ) {
+        Ok(view) => companion.on_frame(&view, frame.frame_index, frame.capture_time_s, now),
+        Err(_) => companion.on_frame_ignored(),
+    }
 }
