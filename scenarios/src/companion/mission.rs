@@ -568,9 +568,25 @@ impl Mission {
                     );
                 }
             }
-            State::Confirm { target, last, .. } => {
+            State::Confirm {
+                target,
+                good,
+                bad,
+                last,
+            } => {
                 if !last && self.budget_spent(now) {
-                    return self.end_search(now, None);
+                    // The map's disc is already being confirmed: that is the last try.
+                    let reason = format!(
+                        "search budget of {:.0} s spent: confirming ({:.2}, {:.2}) as the last try",
+                        self.cfg.budget_s, target.x, target.y
+                    );
+                    let last_try = State::Confirm {
+                        target,
+                        good,
+                        bad,
+                        last: true,
+                    };
+                    self.decide(now, None, None, last_try, reason);
                 }
                 self.send_target(target, search_alt, None, now);
             }
@@ -606,7 +622,11 @@ impl Mission {
     pub fn on_assessment(&mut self, a: &Assessment, now: f64) {
         let frame = Some(a.frame_index);
         let candidate = a.candidate.map(|d| DVec2::from_array(d.center_m));
-        self.latest_candidate = candidate;
+        // The map's latest disc, kept through frames that show none (the end of the search
+        // flies to it and confirms it there, so a stale one is checked before any descent).
+        if candidate.is_some() {
+            self.latest_candidate = candidate;
+        }
         match self.state {
             State::Assess {
                 index,
