@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what the tests need when it is missing: the Vulkan software adapter (lavapipe) for
 # the wgpu depth renderer, Chromium for the report check, Python's pymavlink for the MAVLink
-# client tests, and the Rust
+# client tests and its mcap package for the replay test (tests/mcap_replay.rs), and the Rust
 # components used by the checks. Safe to run repeatedly.
 set -euo pipefail
 
@@ -22,6 +22,11 @@ fi
 if ! python3 -c 'import pymavlink' 2>/dev/null; then
     echo "== installing pymavlink"
     python3 -m pip install --quiet pymavlink
+fi
+
+if ! python3 -c 'import mcap.reader' 2>/dev/null; then
+    echo "== installing mcap (Python)"
+    python3 -m pip install --quiet mcap
 fi
 
 for component in rustfmt clippy; do

@@ -287,9 +287,10 @@ fn failed_entry(name: String, id: &RunId<'_>, seed: Option<u64>, why: String) ->
     }
 }
 
-/// Runs one job and writes its artifacts under `out`. Never panics: a load error, a run
-/// error or a panic inside the run becomes a failed entry with the reason.
-pub fn run_job(job: &Job, out: &Path, renderer: sim::kinect::RendererChoice) -> Entry {
+/// Runs one job and writes its artifacts under `out` (with `mcap`, also the replay
+/// `run.mcap`, see [`crate::report::mcap`]). Never panics: a load error, a run error or a
+/// panic inside the run becomes a failed entry with the reason.
+pub fn run_job(job: &Job, out: &Path, renderer: sim::kinect::RendererChoice, mcap: bool) -> Entry {
     let name = stem(&job.scenario);
     let scenario = match format::load(&job.scenario) {
         Ok(s) => s,
@@ -303,7 +304,7 @@ pub fn run_job(job: &Job, out: &Path, renderer: sim::kinect::RendererChoice) -> 
             return failed_entry(name.clone(), &id, None, e.to_string());
         }
     };
-    run_loaded(&scenario, job.seed_index, out, renderer).0
+    run_loaded(&scenario, job.seed_index, out, renderer, mcap).0
 }
 
 /// Runs a scenario that is already loaded (and possibly edited, e.g. by a parameter sweep)
@@ -315,6 +316,7 @@ pub fn run_loaded(
     seed_index: u64,
     out: &Path,
     renderer: sim::kinect::RendererChoice,
+    mcap: bool,
 ) -> (Entry, Option<RunResult>) {
     let scenario = scenario.clone();
     // Seeds wrap: `seed = u64::MAX` with a second seed index is seed 0, not an overflow.
@@ -330,7 +332,14 @@ pub fn run_loaded(
         seed: Some(seed),
         tlog: None,
         renderer,
+        mcap: mcap.then(|| dir.join(report::mcap::MCAP_FILE)),
     };
+    if mcap {
+        if let Err(e) = std::fs::create_dir_all(&dir) {
+            let why = format!("{}: {e}", dir.display());
+            return (failed_entry(scenario.name, &id, Some(seed), why), None);
+        }
+    }
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         runner::run(&scenario, &options)
     }));
@@ -416,26 +425,47 @@ fn failed_checks(r: &RunResult) -> Option<String> {
     (!failed.is_empty()).then(|| failed.join("; "))
 }
 
-/// Writes topdown.png, the companion's decision frames (the raw 16-bit depth PNG, a colour
-/// preview and the detector mask), then trajectory.csv, flight.png and, last, result.json
-/// into `dir`: a folder holding `result.json` is complete.
+/// Writes topdown.png (with the ground footprint of each decision frame's camera), the
+/// companion's decision frames (the raw 16-bit depth PNG, a colour preview with the detector
+/// mask and the chosen landing disc drawn in, and the detector mask), then trajectory.csv,
+/// flight.png and, last, result.json into `dir`: a folder holding `result.json` is complete.
 pub fn write_artifacts(
     dir: &Path,
     scene: &sim::scene::Scene,
     output: &runner::RunOutput,
 ) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let footprints: Vec<Vec<(f64, f64)>> = output
+        .key_views
+        .iter()
+        .map(|v| {
+            let ground = scene.terrain_height_at(v.position_m.x, v.position_m.y);
+            v.footprint(ground, sim::kinect::raycast::FAR_M)
+        })
+        .filter(|f| !f.is_empty())
+        .collect();
     report::topdown::write_topdown(
         &dir.join("topdown.png"),
         scene,
         &output.samples,
-        output.result.landing_point_m,
-        output.result.touchdown.as_ref().map(|t| t.position_m),
-        output.result.touchdown.as_ref().and_then(|t| t.clearance_m),
+        &report::topdown::Marks {
+            landing_point: output.result.landing_point_m,
+            touchdown: output.result.touchdown.as_ref().map(|t| t.position_m),
+            clearance_m: output.result.touchdown.as_ref().and_then(|t| t.clearance_m),
+            footprints: &footprints,
+        },
     )
     .map_err(|e| e.to_string())?;
+    let disc = output
+        .result
+        .landing_point_m
+        .zip(output.result.landing_disc_radius_m);
     for kf in &output.key_frames {
-        write_key_frame(dir, kf)?;
+        let view = output
+            .key_views
+            .iter()
+            .find(|v| v.frame_index == kf.frame_index);
+        write_key_frame(dir, kf, view.zip(disc))?;
     }
     report::write_run(dir, &output.result, &output.samples).map_err(|e| e.to_string())?;
     Ok(())
@@ -522,7 +552,51 @@ pub fn preview_rgb(kf: &KeyFrame) -> Vec<u8> {
     rgb
 }
 
-fn write_key_frame(dir: &Path, kf: &KeyFrame) -> Result<(), String> {
+/// Draws the landing disc `(centre, radius)` (world metres) as seen by `view` into `rgb`, a
+/// [`preview_rgb`] of `kf`: its rim in green, its centre as a green cross; the parts outside
+/// the image are left out.
+pub fn draw_disc(
+    rgb: &mut [u8],
+    kf: &KeyFrame,
+    view: &report::view::FrameView,
+    (centre, radius): ([f64; 3], f64),
+) {
+    const GREEN: [u8; 3] = [40, 255, 90];
+    let (pw, ph) = preview_size(kf.width, kf.height);
+    let step = PREVIEW_STEP as f64;
+    let mut put = |u: f64, v: f64| {
+        let (x, y) = ((u / step).floor(), (v / step).floor());
+        if x >= 0.0 && y >= 0.0 && x < f64::from(pw) && y < f64::from(ph) {
+            let i = 3 * (y as usize * pw as usize + x as usize);
+            if let Some(px) = rgb.get_mut(i..i + 3) {
+                px.copy_from_slice(&GREEN);
+            }
+        }
+    };
+    let c = glam::DVec3::from_array(centre);
+    const RIM_POINTS: u32 = 360;
+    for k in 0..RIM_POINTS {
+        let a = f64::from(k) * std::f64::consts::TAU / f64::from(RIM_POINTS);
+        let p = c + radius * glam::DVec3::new(a.cos(), a.sin(), 0.0);
+        if let Some((u, v)) = view.project(p) {
+            put(u, v);
+            put(u + step, v);
+        }
+    }
+    if let Some((u, v)) = view.project(c) {
+        for d in -4..=4 {
+            let d = f64::from(d) * step;
+            put(u + d, v);
+            put(u, v + d);
+        }
+    }
+}
+
+fn write_key_frame(
+    dir: &Path,
+    kf: &KeyFrame,
+    disc: Option<(&report::view::FrameView, ([f64; 3], f64))>,
+) -> Result<(), String> {
     let stem = format!("frame{:05}_{}", kf.frame_index, kf.label);
     let depth_bytes: Vec<u8> = kf.depth_mm.iter().flat_map(|d| d.to_be_bytes()).collect();
     write_png(
@@ -534,13 +608,17 @@ fn write_key_frame(dir: &Path, kf: &KeyFrame) -> Result<(), String> {
         &depth_bytes,
     )?;
     let (pw, ph) = preview_size(kf.width, kf.height);
+    let mut preview = preview_rgb(kf);
+    if let Some((view, disc)) = disc {
+        draw_disc(&mut preview, kf, view, disc);
+    }
     write_png(
         &dir.join(format!("{stem}_preview.png")),
         pw,
         ph,
         png::ColorType::Rgb,
         png::BitDepth::Eight,
-        &preview_rgb(kf),
+        &preview,
     )?;
     let mask: Vec<u8> = kf.mask.iter().map(|&m| floor_polarity(m)).collect();
     write_png(
@@ -577,6 +655,63 @@ fn write_png(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_disc_is_drawn_where_the_camera_sees_it() {
+        // A 320 × 240 camera 2 m above the origin looking straight down (image top toward +x).
+        let m = glam::DMat3::from_cols(
+            glam::DVec3::new(0.0, -1.0, 0.0),
+            glam::DVec3::new(-1.0, 0.0, 0.0),
+            glam::DVec3::new(0.0, 0.0, -1.0),
+        );
+        let view = report::view::FrameView {
+            frame_index: 7,
+            position_m: glam::DVec3::new(0.0, 0.0, 2.0),
+            orientation: glam::DQuat::from_mat3(&m),
+            intrinsics: sim::kinect::camera::Intrinsics {
+                fx: 290.0,
+                fy: 290.0,
+                cx: 160.0,
+                cy: 120.0,
+            },
+            width: 320,
+            height: 240,
+        };
+        let kf = KeyFrame {
+            frame_index: 7,
+            label: "accept".into(),
+            width: 320,
+            height: 240,
+            depth_mm: vec![2000; 320 * 240],
+            mask: vec![detector::mask::GROUND; 320 * 240],
+        };
+        let plain = preview_rgb(&kf);
+        let mut rgb = plain.clone();
+        draw_disc(&mut rgb, &kf, &view, ([0.0, 0.0, 0.0], 0.5));
+        let (pw, _) = preview_size(320, 240);
+        let changed: Vec<(usize, usize)> = (0..rgb.len() / 3)
+            .filter(|&i| rgb[3 * i..3 * i + 3] != plain[3 * i..3 * i + 3])
+            .map(|i| (i % pw as usize, i / pw as usize))
+            .collect();
+        assert!(!changed.is_empty());
+        // The rim lies 0.5 m × 290 px / 2 m = 72.5 px from the centre (160, 120), in preview
+        // pixels (half size) 36 from (80, 60); the centre cross reaches 4 preview pixels.
+        for &(x, y) in &changed {
+            let r = ((x as f64 + 0.5 - 80.0).powi(2) + (y as f64 + 0.5 - 60.0).powi(2)).sqrt();
+            assert!(
+                r < 6.5 || (r - 36.25).abs() < 2.5,
+                "pixel ({x}, {y}) at {r}"
+            );
+        }
+        assert!(changed.iter().any(|&(x, y)| {
+            let r = ((x as f64 + 0.5 - 80.0).powi(2) + (y as f64 + 0.5 - 60.0).powi(2)).sqrt();
+            (r - 36.25).abs() < 2.5
+        }));
+        // A disc behind the camera draws nothing.
+        let mut behind = plain.clone();
+        draw_disc(&mut behind, &kf, &view, ([0.0, 0.0, 5.0], 0.5));
+        assert_eq!(behind, plain);
+    }
 
     #[test]
     fn shards_partition_the_jobs() {
@@ -664,7 +799,7 @@ mod tests {
             scenario: dir.path().join("missing.toml"),
             seed_index: 0,
         };
-        let e = run_job(&job, dir.path(), sim::kinect::RendererChoice::Cpu);
+        let e = run_job(&job, dir.path(), sim::kinect::RendererChoice::Cpu, false);
         assert!(!e.passed);
         assert_eq!(e.outcome, "error");
         assert!(e.failure.unwrap().contains("missing.toml"));

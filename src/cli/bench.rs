@@ -182,7 +182,7 @@ fn library_wall_s(
     let start = Instant::now();
     let entries: Vec<_> = jobs
         .par_iter()
-        .map(|job| scenarios::suite::run_job(job, &out, renderer))
+        .map(|job| scenarios::suite::run_job(job, &out, renderer, false))
         .collect();
     let wall = start.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&out);

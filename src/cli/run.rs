@@ -21,6 +21,10 @@ pub struct RunArgs {
     /// Also write the MAVLink stream as OUT/flight.tlog.
     #[arg(long)]
     pub tlog: bool,
+    /// Also write a replay for Foxglove as OUT/run.mcap (scene, pose, track, depth frames,
+    /// decision masks, events, checks).
+    #[arg(long)]
+    pub mcap: bool,
     /// Depth renderer for scenarios with a camera: gpu, cpu or auto.
     #[arg(long, default_value = "auto")]
     pub renderer: String,
@@ -42,6 +46,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
         seed: args.seed,
         tlog: args.tlog.then(|| out.join("flight.tlog")),
         renderer,
+        mcap: args
+            .mcap
+            .then(|| out.join(scenarios::report::mcap::MCAP_FILE)),
     };
     let output = runner::run(&scenario, &options)
         .with_context(|| format!("running {}", args.scenario.display()))?;
@@ -58,8 +65,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
             output.key_frames.len()
         );
     }
-    if let Some(t) = &options.tlog {
-        println!("      {}", t.display());
+    for extra in [&options.tlog, &options.mcap].into_iter().flatten() {
+        println!("      {}", extra.display());
     }
     Ok(Verdict::from_ok(output.result.passed))
 }

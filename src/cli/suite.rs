@@ -42,6 +42,9 @@ pub struct SuiteArgs {
     /// Depth renderer: gpu, cpu or auto.
     #[arg(long, default_value = "auto")]
     pub renderer: String,
+    /// Also write each run's replay for Foxglove, `FILE-seedN/run.mcap`.
+    #[arg(long)]
+    pub mcap: bool,
     #[command(flatten)]
     pub report: ReportArgs,
 }
@@ -257,7 +260,7 @@ pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
         jobs.par_iter()
             .map(|job| {
                 let started = std::time::Instant::now();
-                let entry = suite::run_job(job, &args.out, renderer);
+                let entry = suite::run_job(job, &args.out, renderer, args.mcap);
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 match &bar {
                     Some(bar) => bar.inc(1),

@@ -193,6 +193,7 @@ fn produce_flight(
         seed: Some(seed),
         tlog: None,
         renderer: options.renderer,
+        mcap: None,
     };
     let mut runner =
         Runner::new(s, &run_options).map_err(|e| ExportError::Flight(e.to_string()))?;

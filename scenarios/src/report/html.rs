@@ -2,8 +2,9 @@
 //! relative path into the run folders next to it. The suite table (sortable by any column,
 //! failures first), then a section per run: its checks, the flight plot (mode changes,
 //! companion decisions and the time limit marked), the top-down view (track, chosen point,
-//! touchdown and its clearance circle) and each decision frame as a colour preview beside
-//! the detector mask.
+//! touchdown, its clearance circle and the camera's footprint in each decision frame) and
+//! each decision frame as a colour preview with the detector mask (obstacles red, unknown
+//! dimmed) and the chosen landing disc (green) drawn in, linked to its raw depth and mask.
 
 use crate::suite::summary::Summary;
 use crate::suite::Entry;
@@ -44,7 +45,7 @@ fn href(path: &Path) -> String {
     out
 }
 
-/// The decision frames of a run folder: `(preview, mask)` file names, in frame order.
+/// The decision frames of a run folder: `(preview, stem)` file names, in frame order.
 fn decision_frames(dir: &Path) -> Vec<(String, String)> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Vec::new();
@@ -53,7 +54,7 @@ fn decision_frames(dir: &Path) -> Vec<(String, String)> {
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
         .filter_map(|n| {
             let stem = n.strip_suffix("_preview.png")?.to_string();
-            Some((n, format!("{stem}_mask.png")))
+            Some((n, stem))
         })
         .collect();
     frames.sort();
@@ -179,14 +180,14 @@ pub fn suite_html(summary: &Summary, out: &Path) -> String {
         let frames = decision_frames(&dir);
         if !frames.is_empty() {
             h.push_str("<h3>decision frames</h3><div class=\"frames\">");
-            for (preview, mask) in frames {
-                let label = preview.trim_end_matches("_preview.png");
+            for (preview, stem) in frames {
                 let _ = write!(
                     h,
-                    "<div class=\"frame\"><div>{}</div><img loading=\"lazy\" alt=\"depth preview\" src=\"{}\"> <img loading=\"lazy\" alt=\"detector mask\" src=\"{}\"></div>",
-                    escape(label),
-                    rel(&preview),
-                    rel(&mask)
+                    "<div class=\"frame\"><div>{} (<a href=\"{}\">depth</a>, <a href=\"{}\">mask</a>)</div><img loading=\"lazy\" alt=\"depth preview with the detector mask and the landing disc\" src=\"{}\"></div>",
+                    escape(&stem),
+                    rel(&format!("{stem}_depth.png")),
+                    rel(&format!("{stem}_mask.png")),
+                    rel(&preview)
                 );
             }
             h.push_str("</div>\n");

@@ -2,9 +2,11 @@
 //! atomically so an interrupted run never leaves a file that looks whole.
 
 pub mod html;
+pub mod mcap;
 pub mod plot;
 pub mod result;
 pub mod topdown;
+pub mod view;
 
 use crate::runner::trajectory::{TrajectorySample, CSV_HEADER};
 use std::io::Write;

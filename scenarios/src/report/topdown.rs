@@ -66,16 +66,34 @@ fn rect(center: [f64; 2], size: [f64; 2], yaw_deg: f64) -> Vec<(f64, f64)> {
 /// The share of the view's height above the scene kept free for the legend.
 const LEGEND_BAND: f64 = 0.2;
 
+/// What the top-down view marks besides the scene and the track.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Marks<'a> {
+    /// The companion's chosen landing point, world metres.
+    pub landing_point: Option<[f64; 3]>,
+    /// The touchdown point, world metres.
+    pub touchdown: Option<[f64; 3]>,
+    /// The touchdown's clearance, metres: a circle around the touchdown.
+    pub clearance_m: Option<f64>,
+    /// Ground outlines (world x, y, closed) of the camera's view in the decision frames
+    /// ([`crate::report::view::FrameView::footprint`]).
+    pub footprints: &'a [Vec<(f64, f64)>],
+}
+
 /// Draws the top-down view into `path` (PNG, 800×960: the top band holds the legend, clear
-/// of the scene), written atomically; `clearance_m` draws the touchdown's clearance circle.
+/// of the scene), written atomically, with `marks`.
 pub fn write_topdown(
     path: &Path,
     scene: &Scene,
     samples: &[TrajectorySample],
-    landing_point: Option<[f64; 3]>,
-    touchdown: Option<[f64; 3]>,
-    clearance_m: Option<f64>,
+    marks: &Marks<'_>,
 ) -> Result<(), PlotError> {
+    let Marks {
+        landing_point,
+        touchdown,
+        clearance_m,
+        footprints,
+    } = *marks;
     ensure_font();
     let err = |e: &dyn std::fmt::Display| PlotError::Draw {
         path: path.display().to_string(),
@@ -157,6 +175,28 @@ pub fn write_topdown(
                     RGBColor(200, 60, 40).mix(0.5).filled(),
                 )))
                 .map_err(|e| err(&e))?;
+        }
+        // Footprints: vertices kept inside the scene's view (a ray near the horizon lands
+        // far away), outlined thinly under the track.
+        let (vx0, vx1) = (cx - half, cx + half);
+        let (vy0, vy1) = (cy - half, cy + half);
+        let violet = RGBColor(120, 60, 200);
+        for (i, poly) in footprints.iter().enumerate() {
+            let clamped: Vec<(f64, f64)> = poly
+                .iter()
+                .map(|&(x, y)| (x.clamp(vx0, vx1), y.clamp(vy0, vy1)))
+                .collect();
+            let series = chart
+                .draw_series(std::iter::once(PathElement::new(
+                    clamped,
+                    violet.mix(0.7).stroke_width(1),
+                )))
+                .map_err(|e| err(&e))?;
+            if i == 0 {
+                series
+                    .label("camera footprints (decision frames)")
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], violet));
+            }
         }
         chart
             .draw_series(LineSeries::new(pts_track(samples), BLUE.stroke_width(2)))

@@ -23,6 +23,8 @@ use crate::link::COMPANION_COMPONENT_ID;
 use crate::link::{
     LinkError, Sender, GCS_COMPONENT_ID, GCS_SYSTEM_ID, VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID,
 };
+use crate::report::mcap::{McapError, McapRecorder};
+use crate::report::view::FrameView;
 use crate::report::{Event, RunResult, TouchdownReport};
 use autopilot_shim::endpoint::VehicleEndpoint;
 use autopilot_shim::mavlink::streams::GeoOrigin;
@@ -48,6 +50,8 @@ pub struct RunOptions {
     pub tlog: Option<PathBuf>,
     /// Which depth renderer the camera uses.
     pub renderer: RendererChoice,
+    /// Write a replay for Foxglove to this `.mcap` ([`crate::report::mcap`]).
+    pub mcap: Option<PathBuf>,
 }
 
 impl Default for RunOptions {
@@ -56,6 +60,7 @@ impl Default for RunOptions {
             seed: None,
             tlog: None,
             renderer: RendererChoice::Auto,
+            mcap: None,
         }
     }
 }
@@ -86,6 +91,9 @@ pub enum RunError {
         /// The cause.
         source: std::io::Error,
     },
+    /// The replay could not be written.
+    #[error("replay {0}")]
+    Mcap(#[from] McapError),
 }
 
 /// What a finished run produced.
@@ -97,6 +105,8 @@ pub struct RunOutput {
     pub samples: Vec<TrajectorySample>,
     /// The companion's decision frames (empty without a companion).
     pub key_frames: Vec<KeyFrame>,
+    /// Where the camera looked for each of `key_frames`, by frame index.
+    pub key_views: Vec<FrameView>,
 }
 
 /// The landing companion with its camera and its end of the link.
@@ -118,6 +128,9 @@ struct Clients {
     gcs: Sender,
     vehicle: Sender,
     tlog: Option<TlogWriter>,
+    mcap: Option<McapRecorder>,
+    /// The camera of every decision frame, in order.
+    key_views: Vec<FrameView>,
     view: VehicleView,
     events: Vec<Event>,
 }
@@ -188,7 +201,18 @@ impl Clients {
                     c.companion.on_frame_ignored();
                 }
             } else if let Some(frame) = c.camera.poll(now) {
+                let kept = c.companion.key_frames().len();
                 c.companion.on_frame(frame, now);
+                if let Some(rec) = self.mcap.as_mut() {
+                    rec.depth_frame(frame, now)?;
+                }
+                // A decision frame: keep where the camera looked, and its mask in the replay.
+                for kf in c.companion.key_frames().get(kept..).unwrap_or_default() {
+                    self.key_views.push(FrameView::of(frame));
+                    if let Some(rec) = self.mcap.as_mut() {
+                        rec.mask(kf, now)?;
+                    }
+                }
             }
             c.companion.update(now);
         }
@@ -254,6 +278,10 @@ impl Runner {
             })?),
             None => None,
         };
+        let mcap = match &options.mcap {
+            Some(path) => Some(McapRecorder::create(path, &file.world.scene())?),
+            None => None,
+        };
         let time_limit_ticks = (file.expect.time_limit_s * f64::from(PHYSICS_HZ)).ceil() as u64;
         let companion = match (&file.companion, &file.sensors.depth_camera) {
             (Some(cfg), Some(camera_cfg)) => {
@@ -294,6 +322,8 @@ impl Runner {
                 gcs: Sender::new(GCS_SYSTEM_ID, GCS_COMPONENT_ID),
                 vehicle: Sender::new(VEHICLE_SYSTEM_ID, VEHICLE_COMPONENT_ID),
                 tlog,
+                mcap,
+                key_views: Vec::new(),
                 view: VehicleView::default(),
                 events: Vec::new(),
             },
@@ -344,8 +374,18 @@ impl Runner {
         self.ended.as_ref()
     }
 
-    fn record(&mut self) {
-        self.samples.push(self.sim.sample());
+    fn record(&mut self) -> Result<(), RunError> {
+        let sample = self.sim.sample();
+        if let Some(rec) = self.clients.mcap.as_mut() {
+            let truth = self.sim.plant().truth();
+            rec.pose(
+                sample.time_s,
+                glam::DVec3::from_array(sample.position_m),
+                truth.attitude,
+            )?;
+        }
+        self.samples.push(sample);
+        Ok(())
     }
 
     /// Advances one physics step (and the control loop and recorder when due). Does nothing
@@ -355,7 +395,7 @@ impl Runner {
             return Ok(());
         }
         if self.sim.plant().tick().is_multiple_of(STEPS_PER_SAMPLE) {
-            self.record();
+            self.record()?;
         }
         if let Some(c) = self.clients.companion.as_mut() {
             let tick = self.sim.plant().tick();
@@ -437,7 +477,7 @@ impl Runner {
             self.step()?;
         }
         // One last sample at the final state.
-        self.record();
+        self.record()?;
         let wall_time_s = wall.elapsed().as_secs_f64();
         self.finish(wall_time_s)
     }
@@ -538,10 +578,14 @@ impl Runner {
             autopilot: crate::report::SHIM_AUTOPILOT.to_string(),
             firmware: None,
         };
+        if let Some(rec) = self.clients.mcap.take() {
+            rec.finish(&result, &self.samples)?;
+        }
         Ok(RunOutput {
             result,
             samples: self.samples,
             key_frames,
+            key_views: std::mem::take(&mut self.clients.key_views),
         })
     }
 }

@@ -788,7 +788,7 @@ pub fn landing_sweep(
         .map(|&(pi, si, k)| {
             let s = &prepared[pi][si];
             let dir = runs_dir(out, &names, &points[pi]);
-            let (entry, result) = suite::run_loaded(s, k, &dir, options.renderer);
+            let (entry, result) = suite::run_loaded(s, k, &dir, options.renderer, false);
             let limit = options
                 .clearance_m
                 .or(s.file.expect.min_obstacle_clearance_m)
