@@ -2,7 +2,7 @@
 # Installs what the tests need when it is missing: the Vulkan software adapter (lavapipe) for
 # the wgpu depth renderer, Chromium for the report check, the ground-station clients the
 # MAVLink tests fly with (pymavlink, MAVSDK's `mavsdk` — the native core, no server binary —
-# and MAVProxy), and the Rust
+# and MAVProxy), Python's mcap package for the replay test (tests/mcap_replay.rs), and the Rust
 # components used by the checks. Safe to run repeatedly.
 set -euo pipefail
 
@@ -29,6 +29,11 @@ for pair in pymavlink:pymavlink mavsdk:mavsdk MAVProxy:MAVProxy; do
         python3 -m pip install --quiet "$package"
     fi
 done
+
+if ! python3 -c 'import mcap.reader' 2>/dev/null; then
+    echo "== installing mcap (Python)"
+    python3 -m pip install --quiet mcap
+fi
 
 for component in rustfmt clippy; do
     if ! rustup component list --installed 2>/dev/null | grep -q "^$component"; then

@@ -3,9 +3,11 @@
 
 pub mod html;
 pub mod map;
+pub mod mcap;
 pub mod plot;
 pub mod result;
 pub mod topdown;
+pub mod view;
 
 use crate::runner::trajectory::{TrajectorySample, CSV_HEADER};
 use std::io::Write;
