@@ -681,10 +681,11 @@ impl Mission {
                 bad,
                 last,
             } => {
-                // The map keeps the target unless another disc is clearly roomier (its
-                // hysteresis); a candidate elsewhere means the target's disc no longer fits or
-                // a much better one appeared: move over it.
-                if let Some(c) = candidate {
+                // While the target's disc is known ground on the map it is kept (a roomier
+                // disc elsewhere does not move it: that made the choice jump as more ground
+                // became known); once it no longer fits, move over the map's candidate.
+                let target_clear_on_map = a.target.is_some_and(|t| t.map_clear);
+                if let Some(c) = candidate.filter(|_| !target_clear_on_map) {
                     if c.distance(target) > self.cfg.consistency_m {
                         return self.decide(
                             now,
