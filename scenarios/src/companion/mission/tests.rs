@@ -115,7 +115,7 @@ fn a_disc_named_over_n_frames_is_accepted_and_a_jumping_one_is_not() {
 }
 
 #[test]
-fn confirm_descends_after_n_clear_frames_and_recentres_when_the_map_moves_the_spot() {
+fn confirm_descends_after_n_clear_frames_and_recentres_when_the_spot_no_longer_fits() {
     let target = DVec2::new(1.0, 0.0);
     let mut m = mission_in(State::Confirm {
         target,
@@ -123,7 +123,19 @@ fn confirm_descends_after_n_clear_frames_and_recentres_when_the_map_moves_the_sp
         bad: 0,
         last: false,
     });
+    // A roomier disc elsewhere does not move a target whose disc is known ground on the map.
     m.on_assessment(&seen(1, Some([2.0, 0.0]), Some(CLEAR)), 1.0);
+    assert!(
+        matches!(m.state(), State::Confirm { target: t, good: 1, .. } if t == target),
+        "{:?}",
+        m.state()
+    );
+    // Once the target's disc no longer fits on the map, the map's candidate is flown to.
+    let no_longer_fits = TargetCheck {
+        map_clear: false,
+        ..CLEAR
+    };
+    m.on_assessment(&seen(2, Some([2.0, 0.0]), Some(no_longer_fits)), 1.0);
     assert!(
         matches!(m.state(), State::Reposition { target: t, .. } if t == DVec2::new(2.0, 0.0)),
         "{:?}",
