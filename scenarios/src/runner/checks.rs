@@ -205,31 +205,24 @@ pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
             None => needs_touchdown("min_obstacle_clearance_m"),
         });
     }
-    for text in &expect.events_include {
-        let found = seen.events.iter().find(|e| e.contains(text.as_str()));
-        out.push(check(
-            "events_include",
-            found.is_some(),
-            None,
-            None,
-            match found {
-                Some(e) => format!("{text:?} seen: {e}"),
-                None => format!("no event mentions {text:?}"),
-            },
-        ));
-    }
-    for text in &expect.forbid_events {
-        let found = seen.events.iter().find(|e| e.contains(text.as_str()));
-        out.push(check(
-            "forbid_events",
-            found.is_none(),
-            None,
-            None,
-            match found {
-                Some(e) => format!("{text:?} seen: {e}"),
-                None => format!("no event mentions {text:?}"),
-            },
-        ));
+    // (check, texts, whether each text must be seen)
+    for (name, texts, wanted) in [
+        ("events_include", &expect.events_include, true),
+        ("forbid_events", &expect.forbid_events, false),
+    ] {
+        for text in texts {
+            let found = seen.events.iter().find(|e| e.contains(text.as_str()));
+            out.push(check(
+                name,
+                found.is_some() == wanted,
+                None,
+                None,
+                match found {
+                    Some(e) => format!("{text:?} seen: {e}"),
+                    None => format!("no event mentions {text:?}"),
+                },
+            ));
+        }
     }
     if let Some(want) = expect.fallback {
         let used = seen.used_fallback;
