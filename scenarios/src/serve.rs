@@ -22,7 +22,7 @@ use crate::format::Scenario;
 use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
 use crate::link::{VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID};
 use crate::report::{Event, RunResult};
-use crate::runner::trajectory::{self, TrajectorySample, SAMPLE_HZ};
+use crate::runner::trajectory::{TrajectorySample, SAMPLE_HZ};
 use crate::runner::{
     describe_crash, flight_touchdown, touchdown_report, RunError, VehicleSim, PHYSICS_HZ,
 };
@@ -293,34 +293,22 @@ pub fn serve(
     } else {
         (Outcome::Completed, stop_reason)
     };
-    let sim_time_s = sim.time_s();
     let result = RunResult {
-        scenario: scenario.name.clone(),
-        seed,
         passed: crash.is_none(),
-        outcome: outcome.as_str().to_string(),
-        outcome_detail: detail,
-        checks: Vec::new(),
         touchdown,
         crash,
-        landing_point_m: None,
-        landing_disc_radius_m: None,
-        sim_time_s,
-        wall_time_s,
-        real_time_factor: if wall_time_s > 0.0 {
-            sim_time_s / wall_time_s
-        } else {
-            f64::INFINITY
-        },
-        trajectory_sha256: trajectory::trajectory_sha256(&samples),
         mavlink_packets: session.packets,
         events: session.events,
-        landsim_version: env!("CARGO_PKG_VERSION").to_string(),
         max_wall_lag_s: Some(max_lag_s),
         links: Some(session.transports.stats()),
-        autopilot: crate::report::SHIM_AUTOPILOT.to_string(),
-        firmware: None,
-        map: None,
+        ..RunResult::new(
+            scenario.name.clone(),
+            seed,
+            (outcome, detail),
+            sim.time_s(),
+            wall_time_s,
+            &samples,
+        )
     };
     Ok(ServeOutput { result, samples })
 }

@@ -9,7 +9,7 @@
 use crate::format::schema::Outcome;
 use crate::format::{Expect, Scenario};
 use crate::report::{Event, FirmwareStats, RunResult};
-use crate::runner::trajectory::{self, TrajectorySample, SAMPLE_HZ};
+use crate::runner::trajectory::{TrajectorySample, SAMPLE_HZ};
 use crate::runner::{
     checks, describe_crash, flight_touchdown, touchdown_report, RunError, World, PHYSICS_HZ,
 };
@@ -255,12 +255,9 @@ impl FirmwareWorld {
         let scene = plant.scene().clone();
         let crash = plant.crash().map(|c| describe_crash(c, &scene));
         let touchdown = flight_touchdown(plant, &self.samples).map(|t| touchdown_report(plant, t));
-        let disarm_delay_s = touchdown.as_ref().and_then(|t| {
-            self.samples
-                .iter()
-                .find(|s| s.time_s >= t.time_s && !s.armed)
-                .map(|s| s.time_s - t.time_s)
-        });
+        let disarm_delay_s = touchdown
+            .as_ref()
+            .and_then(|t| crate::runner::disarm_delay_s(&self.samples, t));
         let sim_time_s = self.time_s();
         let mut landing_point_m = None;
         let used_fallback = self.companion.as_ref().map(|c| c.companion.used_fallback());
@@ -291,32 +288,24 @@ impl FirmwareWorld {
             },
         );
         let result = RunResult {
-            scenario: self.name.clone(),
-            seed: self.seed,
             passed: checks.iter().all(|c| c.passed),
-            outcome: outcome.as_str().to_string(),
-            outcome_detail: detail,
             checks,
             touchdown,
             crash,
             landing_point_m,
-            sim_time_s,
-            wall_time_s,
-            real_time_factor: if wall_time_s > 0.0 {
-                sim_time_s / wall_time_s
-            } else {
-                f64::INFINITY
-            },
-            trajectory_sha256: trajectory::trajectory_sha256(&self.samples),
-            mavlink_packets: 0,
             events: self.events,
-            landsim_version: env!("CARGO_PKG_VERSION").to_string(),
-            max_wall_lag_s: None,
-            links: None,
             autopilot: autopilot.to_string(),
             firmware: Some(self.stats),
             landing_disc_radius_m,
             map,
+            ..RunResult::new(
+                self.name.clone(),
+                self.seed,
+                (outcome, detail),
+                sim_time_s,
+                wall_time_s,
+                &self.samples,
+            )
         };
         ServeOutput {
             result,

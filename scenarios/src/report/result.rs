@@ -168,6 +168,49 @@ pub struct MapReport {
 }
 
 impl RunResult {
+    /// The result of a run of `scenario` with `seed` that ended with `outcome`, from what
+    /// every loop (`run`, `serve`, a firmware session) records the same way: the times, the
+    /// trajectory's hash and this build's version. It has passed, with no checks, events,
+    /// touchdown, crash or companion parts, flown by the shim: callers fill in what they
+    /// have.
+    pub fn new(
+        scenario: String,
+        seed: u64,
+        (outcome, outcome_detail): (crate::format::schema::Outcome, String),
+        sim_time_s: f64,
+        wall_time_s: f64,
+        samples: &[crate::runner::trajectory::TrajectorySample],
+    ) -> RunResult {
+        RunResult {
+            scenario,
+            seed,
+            passed: true,
+            outcome: outcome.as_str().to_string(),
+            outcome_detail,
+            checks: Vec::new(),
+            touchdown: None,
+            crash: None,
+            landing_point_m: None,
+            landing_disc_radius_m: None,
+            sim_time_s,
+            wall_time_s,
+            real_time_factor: if wall_time_s > 0.0 {
+                sim_time_s / wall_time_s
+            } else {
+                f64::INFINITY
+            },
+            trajectory_sha256: crate::runner::trajectory::trajectory_sha256(samples),
+            mavlink_packets: 0,
+            events: Vec::new(),
+            landsim_version: env!("CARGO_PKG_VERSION").to_string(),
+            max_wall_lag_s: None,
+            links: None,
+            autopilot: SHIM_AUTOPILOT.to_string(),
+            firmware: None,
+            map: None,
+        }
+    }
+
     /// The JSON text of the result, pretty-printed, with a trailing newline.
     pub fn to_json(&self) -> Result<String, serde_json::Error> {
         let mut s = serde_json::to_string_pretty(self)?;

@@ -490,12 +490,9 @@ impl Runner {
         let touchdown = self
             .flight_touchdown()
             .map(|t| touchdown_report(self.sim.plant(), t));
-        let disarm_delay_s = touchdown.as_ref().and_then(|t| {
-            self.samples
-                .iter()
-                .find(|s| s.time_s >= t.time_s && !s.armed)
-                .map(|s| s.time_s - t.time_s)
-        });
+        let disarm_delay_s = touchdown
+            .as_ref()
+            .and_then(|t| disarm_delay_s(&self.samples, t));
         let sim_time_s = self.sim.time_s();
         let crash = self.sim.plant().crash().map(|c| describe_crash(c, &scene));
         let key_frames = match self.clients.companion.as_ref() {
@@ -564,11 +561,7 @@ impl Runner {
         };
         let result = RunResult {
             map: map_report,
-            scenario: self.name.clone(),
-            seed: self.seed,
             passed,
-            outcome: outcome.as_str().to_string(),
-            outcome_detail: detail,
             checks,
             touchdown,
             crash,
@@ -578,21 +571,16 @@ impl Runner {
                 .companion
                 .as_ref()
                 .map(|c| c.companion.landing_disc_radius_m()),
-            sim_time_s,
-            wall_time_s,
-            real_time_factor: if wall_time_s > 0.0 {
-                sim_time_s / wall_time_s
-            } else {
-                f64::INFINITY
-            },
-            trajectory_sha256: trajectory::trajectory_sha256(&self.samples),
             mavlink_packets: self.clients.gcs.packets_sent() + self.clients.vehicle.packets_sent(),
             events: std::mem::take(&mut self.clients.events),
-            landsim_version: env!("CARGO_PKG_VERSION").to_string(),
-            max_wall_lag_s: None,
-            links: None,
-            autopilot: crate::report::SHIM_AUTOPILOT.to_string(),
-            firmware: None,
+            ..RunResult::new(
+                self.name.clone(),
+                self.seed,
+                (outcome, detail),
+                sim_time_s,
+                wall_time_s,
+                &self.samples,
+            )
         };
         if let Some(rec) = self.clients.mcap.take() {
             rec.finish(&result, &self.samples)?;
@@ -624,6 +612,15 @@ pub fn flight_touchdown<'a>(
         .touchdowns()
         .iter()
         .find(|t| t.time_s >= last_airborne)
+}
+
+/// Seconds from `touchdown` to the first disarmed sample at or after it (none if the
+/// vehicle stayed armed).
+pub fn disarm_delay_s(samples: &[TrajectorySample], touchdown: &TouchdownReport) -> Option<f64> {
+    samples
+        .iter()
+        .find(|s| s.time_s >= touchdown.time_s && !s.armed)
+        .map(|s| s.time_s - touchdown.time_s)
 }
 
 /// The report of touchdown `t`: what it touched, by name, whether that is the scene's main
