@@ -7,46 +7,17 @@
 //! Needs python3 (and pymavlink for PX4; `ci/install-deps.sh` installs it). Every wait is
 //! bounded.
 
-use std::io::{BufRead, BufReader};
+#[path = "support/serve.rs"]
+mod serve_support;
+
+use serve_support::{repo, wait_bounded, Server};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc;
-use std::time::{Duration, Instant};
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 /// The IMU noise of `tests/firmware/world.toml`.
 const ACCEL_NOISE: &str = "0.03";
 const GYRO_NOISE: &str = "0.003";
-
-fn repo(path: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
-}
-
-/// Kills the server if the test panics half-way.
-struct Server(Option<Child>);
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        if let Some(c) = self.0.as_mut() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-fn wait_bounded(child: &mut Child, limit: Duration, what: &str) -> std::process::ExitStatus {
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("wait works") {
-            return status;
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{what} did not finish within {} s", limit.as_secs());
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
 
 /// Starts `landsim serve` on the firmware test world with `flags`; returns the server and
 /// the port it bound (from "listening 127.0.0.1:PORT for …").
@@ -56,34 +27,11 @@ fn serve(out: &Path, flags: &[&str]) -> (Server, u16) {
 
 /// As [`serve`], for `scenario`.
 fn serve_scenario(scenario: &str, out: &Path, flags: &[&str]) -> (Server, u16) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_landsim"))
-        .arg("serve")
-        .arg(repo(scenario))
-        .args(flags)
-        .args(["--peer-timeout", "1"])
-        .arg("--out")
-        .arg(out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("landsim runs");
-    let stdout = child.stdout.take().expect("piped stdout");
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            let _ = tx.send(line);
-        }
-    });
-    let server = Server(Some(child));
-    let port = loop {
-        let line = rx
-            .recv_timeout(Duration::from_secs(60))
-            .expect("landsim serve prints its listening address");
-        if let Some(rest) = line.strip_prefix("listening ") {
-            let addr = rest.split_whitespace().next().unwrap();
-            break addr.rsplit(':').next().unwrap().parse::<u16>().unwrap();
-        }
-    };
+    let out = out.to_str().expect("a UTF-8 temporary path");
+    let mut args = flags.to_vec();
+    args.extend_from_slice(&["--peer-timeout", "1", "--out", out]);
+    let server = Server::launch(&repo(scenario), &args);
+    let port = server.port;
     (server, port)
 }
 
@@ -110,7 +58,7 @@ fn peer(script: &str, port: u16) -> serde_json::Value {
 
 /// Waits for the server to end the run by itself (peer timeout) and reads result.json.
 fn finish(mut server: Server, out: &Path) -> (std::process::ExitStatus, serde_json::Value) {
-    let mut child = server.0.take().unwrap();
+    let mut child = server.take();
     let status = wait_bounded(&mut child, Duration::from_secs(60), "landsim serve");
     let text = std::fs::read_to_string(out.join("result.json")).expect("result.json written");
     (status, serde_json::from_str(&text).unwrap())

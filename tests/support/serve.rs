@@ -56,11 +56,18 @@ impl Server {
     /// Starts `landsim serve SCENARIO --mavlink tcpin:127.0.0.1:0 EXTRA…` and waits for the
     /// port it prints.
     pub fn start(scenario: &Path, extra: &[&str]) -> Server {
+        let mut args = vec!["--mavlink", "tcpin:127.0.0.1:0"];
+        args.extend_from_slice(extra);
+        Server::launch(scenario, &args)
+    }
+
+    /// Starts `landsim serve SCENARIO ARGS…` and waits for the port of its first
+    /// "listening ADDRESS …" line (`tcpin:127.0.0.1:PORT`, `127.0.0.1:PORT for …`).
+    pub fn launch(scenario: &Path, args: &[&str]) -> Server {
         let mut child = Command::new(env!("CARGO_BIN_EXE_landsim"))
             .arg("serve")
             .arg(scenario)
-            .args(["--mavlink", "tcpin:127.0.0.1:0"])
-            .args(extra)
+            .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
@@ -76,12 +83,13 @@ impl Server {
                 let _ = tx.send(line);
             }
         });
-        // the port the OS picked, from "listening tcpin:127.0.0.1:PORT"
+        // the port the OS picked: the address's last field
         server.port = loop {
             let line = rx
                 .recv_timeout(Duration::from_secs(60))
                 .expect("landsim serve prints its listening address");
-            if let Some(addr) = line.strip_prefix("listening tcpin:") {
+            if let Some(rest) = line.strip_prefix("listening ") {
+                let addr = rest.split_whitespace().next().unwrap_or_default();
                 break addr.rsplit(':').next().unwrap().parse::<u16>().unwrap();
             }
         };
