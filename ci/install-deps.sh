@@ -2,7 +2,7 @@
 # Installs what the tests need when it is missing: the Vulkan software adapter (lavapipe) for
 # the wgpu depth renderer, Chromium for the report check, the ground-station clients the
 # MAVLink tests fly with (pymavlink, MAVSDK's `mavsdk` — the native core, no server binary —
-# and MAVProxy), Python's mcap package for the replay test (tests/mcap_replay.rs), and the Rust
+# and MAVProxy), Python's mcap package (with zstandard for compressed chunks) for the replay test (tests/mcap_replay.rs), and the Rust
 # components used by the checks. Safe to run repeatedly.
 set -euo pipefail
 
@@ -33,6 +33,11 @@ done
 if ! python3 -c 'import mcap.reader' 2>/dev/null; then
     echo "== installing mcap (Python)"
     python3 -m pip install --quiet mcap
+fi
+# run.mcap's chunks are zstd-compressed: the mcap reader decompresses them with zstandard.
+if ! python3 -c 'import zstandard' 2>/dev/null; then
+    echo "== installing zstandard (Python)"
+    python3 -m pip install --quiet zstandard
 fi
 
 for component in rustfmt clippy; do

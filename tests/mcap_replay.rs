@@ -1,7 +1,8 @@
 //! `--mcap` replays: `landsim run` and `landsim suite` write `run.mcap`, which the mcap
 //! crate's reader and the Python `mcap` package (`tests/python/check_mcap.py`; installed by
-//! `ci/install-deps.sh`) read back with every topic, the right message counts and log times
-//! that never decrease on a topic.
+//! `ci/install-deps.sh`) read back with every topic, the right message counts, a mask beside
+//! every depth frame the companion read, zstd-compressed chunks and log times that never
+//! decrease on a topic.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -132,8 +133,22 @@ fn run_with_mcap_writes_a_replay_of_the_whole_flight() {
         })
         .count();
     assert!(masks > 0, "desk_edge has decision frames");
-    assert_eq!(count("/camera/mask"), masks, "one mask per decision frame");
-    assert!(count("/camera/depth") >= masks);
+    // The companion classified every frame it read: each depth frame has its mask, the
+    // decision frames' among them.
+    assert_eq!(
+        count("/camera/mask"),
+        count("/camera/depth"),
+        "a mask per frame"
+    );
+    assert!(count("/camera/mask") >= masks);
+    // The chunks are zstd-compressed (and read back above through the zstd feature).
+    let bytes = std::fs::read(&file).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    assert!(!summary.chunk_indexes.is_empty());
+    for c in &summary.chunk_indexes {
+        assert_eq!(c.compression, "zstd");
+        assert!(c.compressed_size < c.uncompressed_size, "{c:?}");
+    }
     // The replay holds no temporary file next to it.
     assert!(!dir.path().join(".run.mcap.tmp").exists());
     python_check(dir.path());

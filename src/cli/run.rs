@@ -21,8 +21,8 @@ pub struct RunArgs {
     /// Also write the MAVLink stream as OUT/flight.tlog.
     #[arg(long)]
     pub tlog: bool,
-    /// Also write a replay for Foxglove as OUT/run.mcap (scene, pose, track, depth frames,
-    /// decision masks, events, checks).
+    /// Also write a replay for Foxglove as OUT/run.mcap (scene, pose, track, depth frames
+    /// each with the companion's detector mask, events, checks; zstd-compressed).
     #[arg(long)]
     pub mcap: bool,
     /// Depth renderer for scenarios with a camera: gpu, cpu or auto.

@@ -4,9 +4,12 @@
 Usage: check_mcap.py RUN_FOLDER   (the folder of `landsim run --mcap`: run.mcap, result.json,
 trajectory.csv). Checks: every topic with its foxglove schema and JSON encoding; one scene
 and one track; a `world -> base_link` transform per trajectory row; depth images (16UC1) with
-a camera transform each; masks (mono8) no more than depth frames; one log per event and per
-check of result.json; log times never decreasing on a topic and equal to the messages' own
-timestamps. Prints one line of counts; exit 0 when everything holds, 1 with the reason.
+a camera transform each; masks (mono8) only beside a depth frame (same shutter timestamp,
+same log time, same size) and, when a companion ran (result.json has its landing disc), one
+for every depth frame; one log per event and per check of result.json; log times never
+decreasing on a topic and equal to the messages' own timestamps. The chunks may be
+compressed (zstd, lz4: the `zstandard` and `lz4` packages the mcap package reads them with).
+Prints one line of counts; exit 0 when everything holds, 1 with the reason.
 """
 
 import base64
@@ -41,10 +44,14 @@ def main():
     counts = {t: 0 for t in SCHEMAS}
     last = {}
     body_tf = camera_tf = 0
+    # shutter timestamp -> (log time, width, height) of each depth frame and each mask
+    frames = {"/camera/depth": {}, "/camera/mask": {}}
+    compression = set()
     with open(os.path.join(folder, "run.mcap"), "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
         topics = {c.topic: c for c in summary.channels.values()}
+        compression = {c.compression for c in summary.chunk_indexes}
         if set(topics) != set(SCHEMAS):
             fail(f"topics {sorted(topics)}, expected {sorted(SCHEMAS)}")
         for topic, channel in topics.items():
@@ -77,6 +84,13 @@ def main():
                     fail(f"{topic}: {body['encoding']} step {body['step']}")
                 if len(data) != body["step"] * body["height"]:
                     fail(f"{topic}: {len(data)} bytes for {body['width']}x{body['height']}")
+                stamp = body["timestamp"]
+                shutter = stamp["sec"] * 10**9 + stamp["nsec"]
+                if shutter > message.log_time:
+                    fail(f"{topic}: shutter {shutter} after its delivery {message.log_time}")
+                if shutter in frames[topic]:
+                    fail(f"{topic}: two images of the shutter time {shutter}")
+                frames[topic][shutter] = (message.log_time, body["width"], body["height"])
             elif topic == "/scene":
                 if len(body["entities"]) < 1:
                     fail("/scene has no entities")
@@ -89,9 +103,15 @@ def main():
         fail(f"{body_tf} base_link transforms for {rows} trajectory rows")
     if camera_tf != counts["/camera/depth"]:
         fail(f"{camera_tf} camera transforms for {counts['/camera/depth']} depth frames")
-    if counts["/camera/mask"] > counts["/camera/depth"]:
-        fail(f"{counts['/camera/mask']} masks for {counts['/camera/depth']} depth frames")
-    print(" ".join(f"{t}={n}" for t, n in counts.items()))
+    depth, masks = frames["/camera/depth"], frames["/camera/mask"]
+    for shutter, seen in masks.items():
+        if depth.get(shutter) != seen:
+            fail(f"mask of shutter {shutter} ({seen}) has no depth frame beside it")
+    companion = result.get("landing_disc_radius_m") is not None
+    if companion and len(masks) != len(depth):
+        fail(f"a companion ran, but {len(masks)} masks for {len(depth)} depth frames")
+    print(" ".join(f"{t}={n}" for t, n in counts.items()),
+          "chunks=" + ",".join(sorted(c or "none" for c in compression)))
     return 0
 
 

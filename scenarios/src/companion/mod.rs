@@ -83,6 +83,9 @@ pub struct Companion {
     telemetry: VehicleTelemetry,
     key_frames: Vec<KeyFrame>,
     frames_seen: u64,
+    /// The index of the last frame the perception classified (its mask is the
+    /// perception's).
+    classified: Option<u64>,
     /// (time, pose) of recent telemetry, oldest first.
     poses: std::collections::VecDeque<(f64, VehiclePose)>,
     /// The vehicle's track as the companion estimates it, world [x, y] (for the map picture).
@@ -123,6 +126,7 @@ impl Companion {
             telemetry: VehicleTelemetry::default(),
             key_frames: Vec::new(),
             frames_seen: 0,
+            classified: None,
             poses: std::collections::VecDeque::new(),
             track: Vec::new(),
             decisions_seen: 0,
@@ -142,6 +146,14 @@ impl Companion {
     /// The key frames kept so far.
     pub fn key_frames(&self) -> &[KeyFrame] {
         &self.key_frames
+    }
+
+    /// The detector mask (`detector::mask` classes) of frame `frame_index` when it is the
+    /// last frame the companion classified, `None` when it was not classified (the companion
+    /// ignored it, or it is not the last one): what the companion saw in each frame it read,
+    /// for a replay.
+    pub fn frame_mask(&self, frame_index: u64) -> Option<&[u8]> {
+        (self.classified == Some(frame_index)).then(|| self.perception.mask())
     }
 
     /// The terrain map.
@@ -277,6 +289,7 @@ impl Companion {
         let assessment =
             self.perception
                 .assess(frame, frame_index, &pose, self.mission.state().target());
+        self.classified = Some(frame_index);
         self.track.push([pose.position_m.x, pose.position_m.y]);
         self.mission.on_assessment(&assessment, now);
         let labels: Vec<&'static str> = self.mission.decisions()[self.decisions_seen..]

@@ -6,16 +6,16 @@
 //! | `/tf` | `foxglove.FrameTransform` | `world → base_link` at every trajectory sample (50 Hz); `world → camera` at every rendered depth frame |
 //! | `/track` | `foxglove.PosesInFrame` | t = 0: the whole flown track in `world` |
 //! | `/camera/depth` | `foxglove.RawImage` `16UC1` | every rendered depth frame (millimetres, 0 = no reading) |
-//! | `/camera/mask` | `foxglove.RawImage` `mono8` | the detector mask of every decision frame (255 floor, 127 unknown, 0 obstacle) |
+//! | `/camera/mask` | `foxglove.RawImage` `mono8` | the companion's detector mask of every depth frame it classified (255 floor, 127 unknown, 0 obstacle), beside its depth frame |
 //! | `/events` | `foxglove.Log` | every event of `result.json` at its time |
 //! | `/checks` | `foxglove.Log` | at the end: one message per check (INFO passed, ERROR failed) with value and limit |
 //!
 //! Every `log_time` and `publish_time` is simulated time in nanoseconds, so a replay scrubs on
 //! the simulation's own clock; per topic they never decrease. Frames are written as they are
-//! rendered (the writer buffers one chunk, never a run's frames), into a temporary file that is
-//! renamed into place by [`McapRecorder::finish`]: a run that fails leaves no `run.mcap`.
+//! rendered (the writer buffers one chunk, never a run's frames), in zstd-compressed chunks,
+//! into a temporary file that is renamed into place by [`McapRecorder::finish`]: a run that
+//! fails leaves no `run.mcap`.
 
-use crate::companion::KeyFrame;
 use crate::report::RunResult;
 use crate::runner::trajectory::TrajectorySample;
 use glam::{DQuat, DVec3};
@@ -384,7 +384,10 @@ impl McapRecorder {
         };
         let file = AtomicFile::create(path).map_err(|e| fail(e.to_string()))?;
         let mut writer = mcap::WriteOptions::new()
-            .compression(None)
+            .compression(Some(mcap::Compression::Zstd))
+            // No worker threads: a suite already runs one replay per core, and one thread
+            // gives the same bytes on every machine.
+            .compression_threads(0)
             .disable_seeking(true)
             .profile("")
             .library(concat!("landsim ", env!("CARGO_PKG_VERSION")))
@@ -462,11 +465,15 @@ impl McapRecorder {
         self.write(self.channels.tf, time_s, &msg)
     }
 
-    /// A rendered depth frame delivered at `time_s`: its camera pose (`world → camera`) and
-    /// the image (`16UC1`, little-endian millimetres).
+    /// A rendered depth frame delivered at `time_s`: its camera pose (`world → camera`), the
+    /// image (`16UC1`, little-endian millimetres) and, when the companion classified it, its
+    /// detector mask `mask` (`detector::mask` classes, one per pixel) as `mono8` in the
+    /// polarity of the decision-frame PNGs (255 floor, 127 unknown, 0 obstacle). Image and
+    /// mask carry the frame's shutter time as their `timestamp`, so the two pair up.
     pub fn depth_frame(
         &mut self,
         frame: &sim::kinect::DepthFrame,
+        mask: Option<&[u8]>,
         time_s: f64,
     ) -> Result<(), McapError> {
         let tf = frame_transform(
@@ -490,18 +497,23 @@ impl McapRecorder {
             frame.width * 2,
             &bytes,
         );
-        self.write(self.channels.depth, time_s, &image)
-    }
-
-    /// The detector mask of decision frame `kf`, decided at `time_s` (`mono8` in the
-    /// polarity of the decision-frame PNGs: 255 floor, 127 unknown, 0 obstacle).
-    pub fn mask(&mut self, kf: &KeyFrame, time_s: f64) -> Result<(), McapError> {
-        let bytes: Vec<u8> = kf
-            .mask
+        self.write(self.channels.depth, time_s, &image)?;
+        // A mask of another size than the frame's is not this frame's: left out.
+        let Some(mask) = mask.filter(|m| m.len() == frame.depth_mm.len()) else {
+            return Ok(());
+        };
+        let bytes: Vec<u8> = mask
             .iter()
             .map(|&c| crate::suite::floor_polarity(c))
             .collect();
-        let image = raw_image(time_s, kf.width, kf.height, "mono8", kf.width, &bytes);
+        let image = raw_image(
+            frame.capture_time_s,
+            frame.width,
+            frame.height,
+            "mono8",
+            frame.width,
+            &bytes,
+        );
         self.write(self.channels.mask, time_s, &image)
     }
 

@@ -202,18 +202,13 @@ impl Clients {
                     c.companion.on_frame_ignored();
                 }
             } else if let Some(frame) = c.camera.poll(now) {
-                let kept = c.companion.key_frames().len();
-                feed_frame(&mut c.companion, frame, now);
-                if let Some(rec) = self.mcap.as_mut() {
-                    rec.depth_frame(frame, now)?;
-                }
-                // A decision frame: keep where the camera looked, and its mask in the replay.
-                for kf in c.companion.key_frames().get(kept..).unwrap_or_default() {
-                    self.key_views.push(FrameView::of(frame));
-                    if let Some(rec) = self.mcap.as_mut() {
-                        rec.mask(kf, now)?;
-                    }
-                }
+                hand_over_frame(
+                    &mut c.companion,
+                    frame,
+                    now,
+                    &mut self.key_views,
+                    self.mcap.as_mut(),
+                )?;
             }
             c.companion.update(now);
         }
@@ -545,16 +540,7 @@ impl Runner {
             .and_then(|c| c.companion.chosen_landing_point());
         let (map_report, map) = match self.clients.companion.as_mut() {
             Some(c) => {
-                let (report, disc) = c.companion.map_report();
-                let chosen = landing_point_m.map(|p| ([p[0], p[1]], report.landing_disc_radius_m));
-                let picture = crate::report::map::MapPicture::from_map(
-                    c.companion.map(),
-                    chosen.or(disc.map(|d| (d.center_m, report.landing_disc_radius_m))),
-                    c.companion.track(),
-                    touchdown
-                        .as_ref()
-                        .map(|t| [t.position_m[0], t.position_m[1]]),
-                );
+                let (report, picture) = companion_map(&mut c.companion, touchdown.as_ref());
                 (Some(report), Some(picture))
             }
             None => (None, None),
@@ -726,6 +712,49 @@ pub(crate) fn companion_setup(
         },
         ground_below_vehicle_m: plant.layout().com_height_above_feet_m(),
         landing_disc_radius_m: cfg.landing_disc_radius_m(airframe),
+    }
+}
+
+/// The companion's terrain map at the end of a run: its summary for `result.json` and its
+/// picture for `map.png`, with the landing disc the companion chose (else the map's clearest
+/// disc), the companion's track and the touchdown.
+pub(crate) fn companion_map(
+    companion: &mut Companion,
+    touchdown: Option<&TouchdownReport>,
+) -> (crate::report::MapReport, crate::report::map::MapPicture) {
+    let (report, disc) = companion.map_report();
+    let radius = report.landing_disc_radius_m;
+    let chosen = companion
+        .chosen_landing_point()
+        .map(|p| ([p[0], p[1]], radius));
+    let picture = crate::report::map::MapPicture::from_map(
+        companion.map(),
+        chosen.or(disc.map(|d| (d.center_m, radius))),
+        companion.track(),
+        touchdown.map(|t| [t.position_m[0], t.position_m[1]]),
+    );
+    (report, picture)
+}
+
+/// Hands a rendered frame delivered at `now` to the companion ([`feed_frame`]) and keeps
+/// what came of it: where the camera looked for each decision the frame caused (in
+/// `key_views`, for the decision frames' artifacts) and, with a replay, the frame with the
+/// companion's classification of it. The runner and the firmware sessions hand every frame
+/// over through here.
+pub(crate) fn hand_over_frame(
+    companion: &mut Companion,
+    frame: &sim::kinect::DepthFrame,
+    now: f64,
+    key_views: &mut Vec<FrameView>,
+    mcap: Option<&mut McapRecorder>,
+) -> Result<(), McapError> {
+    let kept = companion.key_frames().len();
+    feed_frame(companion, frame, now);
+    let decided = companion.key_frames().len().saturating_sub(kept);
+    key_views.extend(std::iter::repeat_n(FrameView::of(frame), decided));
+    match mcap {
+        Some(rec) => rec.depth_frame(frame, companion.frame_mask(frame.frame_index), now),
+        None => Ok(()),
     }
 }
 
