@@ -132,6 +132,9 @@ fn px4_simulator_api_against_a_scripted_px4() {
     assert!(fw["ignored_packets"].as_u64().unwrap() >= 1, "{fw}");
     assert_eq!(fw["out_of_range_commands"], 1, "{fw}");
     assert!(status.success(), "{status} {result}");
+    // The run's artifacts; no built-in companion flies PX4, so no map.
+    assert!(out.join("topdown.png").is_file());
+    assert!(!out.join("map.png").exists());
 }
 
 #[test]
@@ -181,6 +184,20 @@ fn the_companion_flies_through_the_firmware_port() {
     let want = format!("companion connected to the firmware at tcpout:127.0.0.1:{mav_port}");
     assert!(events.iter().any(|e| *e == want), "{events:?}");
     assert_eq!(result["autopilot"], "ardupilot-json");
+    // The artifacts of `landsim run`, through the same code: the companion's map with the
+    // top-down view. The peer never arms, so the companion takes no decision and no decision
+    // frame is written.
+    for name in ["topdown.png", "map.png", "flight.png", "trajectory.csv"] {
+        assert!(out.join(name).is_file(), "{name} written");
+    }
+    let frames = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            let name = e.as_ref().unwrap().file_name();
+            name.to_string_lossy().starts_with("frame")
+        })
+        .count();
+    assert_eq!(frames, 0, "no decision, no decision frame");
 }
 
 #[test]

@@ -119,7 +119,9 @@ pub fn run(args: &ServeArgs, firmware: Firmware) -> anyhow::Result<Verdict> {
             )
         }
     };
-    let files = scenarios::report::write_run(&out, &output.result, &output.samples)?;
+    // The artifacts of `landsim run`: with a companion, its decision frames and map too.
+    scenarios::suite::write_artifacts(&out, &scenario.file.world.scene(), &output)
+        .map_err(|e| anyhow::anyhow!("writing the outputs into {}: {e}", out.display()))?;
     super::run::print_summary(&output.result);
     if let Some(fw) = &output.result.firmware {
         println!(
@@ -135,6 +137,12 @@ pub fn run(args: &ServeArgs, firmware: Firmware) -> anyhow::Result<Verdict> {
             fw.max_wait_s
         );
     }
-    println!("wrote {}", files.result.display());
+    println!("wrote {}", out.join("result.json").display());
+    if !output.key_frames.is_empty() {
+        println!(
+            "      {} decision frames (depth, preview and detector mask PNGs)",
+            output.key_frames.len()
+        );
+    }
     Ok(Verdict::from_ok(output.result.passed))
 }

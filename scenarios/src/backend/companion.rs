@@ -18,6 +18,7 @@ use crate::companion::{Companion, KeyFrame, State};
 use crate::format::schema::Outcome;
 use crate::format::Scenario;
 use crate::link::{COMPANION_COMPONENT_ID, COMPANION_SYSTEM_ID, VEHICLE_SYSTEM_ID};
+use crate::report::view::FrameView;
 use crate::report::Event;
 use crate::runner::{CONTROL_HZ, PHYSICS_HZ};
 use mavlink::dialects::ardupilotmega::MavMessage;
@@ -49,6 +50,21 @@ pub struct CompanionLink {
     period_ticks: u64,
     last_tick_s: f64,
     events: Vec<Event>,
+    /// Where the camera looked for each decision frame, in order.
+    key_views: Vec<FrameView>,
+}
+
+/// What the companion leaves when a firmware session ends.
+#[derive(Debug, Clone)]
+pub struct CompanionEnd {
+    /// Its link's events and its decisions (with the frame that caused each).
+    pub events: Vec<Event>,
+    /// The landing point it committed to.
+    pub landing_point_m: Option<[f64; 3]>,
+    /// Its decision frames (depth and detector mask).
+    pub key_frames: Vec<KeyFrame>,
+    /// Where the camera looked for each decision frame.
+    pub key_views: Vec<FrameView>,
 }
 
 impl std::fmt::Debug for CompanionLink {
@@ -92,6 +108,7 @@ impl CompanionLink {
             period_ticks,
             last_tick_s: f64::NEG_INFINITY,
             events: Vec::new(),
+            key_views: Vec::new(),
         }))
     }
 
@@ -122,7 +139,14 @@ impl CompanionLink {
         }
         if self.companion.wants_frames() {
             if let Some(frame) = self.camera.poll(now) {
-                crate::runner::feed_frame(&mut self.companion, frame, now);
+                // No replay in a firmware session, so nothing to fail.
+                let _ = crate::runner::hand_over_frame(
+                    &mut self.companion,
+                    frame,
+                    now,
+                    &mut self.key_views,
+                    None,
+                );
             }
         } else if self.camera.skip_due(now) {
             self.companion.on_frame_ignored();
@@ -186,8 +210,8 @@ impl CompanionLink {
     }
 
     /// The companion's events and decisions (with the frame that caused each), its landing
-    /// point and its decision frames.
-    pub fn finish(self) -> (Vec<Event>, Option<[f64; 3]>, Vec<KeyFrame>) {
+    /// point and its decision frames with where the camera looked for each.
+    pub fn finish(self) -> CompanionEnd {
         let mut events = self.events;
         for d in self.companion.decisions() {
             let frame = d
@@ -198,10 +222,11 @@ impl CompanionLink {
                 text: format!("companion → {}: {}{frame}", d.state, d.reason),
             });
         }
-        (
+        CompanionEnd {
             events,
-            self.companion.chosen_landing_point(),
-            self.companion.key_frames().to_vec(),
-        )
+            landing_point_m: self.companion.chosen_landing_point(),
+            key_frames: self.companion.key_frames().to_vec(),
+            key_views: self.key_views,
+        }
     }
 }

@@ -25,8 +25,7 @@ pub mod world;
 
 use crate::format::schema::Outcome;
 use crate::format::Scenario;
-use crate::runner::RunError;
-use crate::serve::ServeOutput;
+use crate::runner::{RunError, RunOutput};
 use autopilot_shim::mavlink::streams::GeoOrigin;
 use std::net::SocketAddr;
 use std::sync::atomic::AtomicBool;
@@ -111,7 +110,7 @@ pub fn serve_firmware(
     options: &FirmwareOptions,
     stop: &AtomicBool,
     ready: impl FnOnce(SocketAddr),
-) -> Result<ServeOutput, BackendError> {
+) -> Result<RunOutput, BackendError> {
     let seed = options.seed.unwrap_or(scenario.file.seed);
     let bind = |address: SocketAddr| move |source| BackendError::Bind { address, source };
     let mut world = FirmwareWorld::new(scenario, seed, options.origin, options.duration_s)?;

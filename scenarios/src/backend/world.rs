@@ -11,9 +11,9 @@ use crate::format::{Expect, Scenario};
 use crate::report::{Event, FirmwareStats, RunResult};
 use crate::runner::trajectory::{TrajectorySample, SAMPLE_HZ};
 use crate::runner::{
-    checks, describe_crash, flight_touchdown, touchdown_report, RunError, World, PHYSICS_HZ,
+    checks, describe_crash, flight_touchdown, touchdown_report, RunError, RunOutput, World,
+    PHYSICS_HZ,
 };
-use crate::serve::ServeOutput;
 use autopilot_shim::mavlink::streams::GeoOrigin;
 use glam::DVec3;
 use sim::plant::Plant;
@@ -241,15 +241,17 @@ impl FirmwareWorld {
         None
     }
 
-    /// Judges the run (the scenario's `[expect]` checks on the recorded flight) and writes
-    /// its result; `autopilot` names the firmware interface.
+    /// Judges the run (the scenario's `[expect]` checks on the recorded flight) and hands
+    /// back what a run of the shim does (result, trajectory, the companion's decision frames
+    /// and map), for the same artifacts ([`crate::suite::write_artifacts`]); `autopilot`
+    /// names the firmware interface.
     pub fn finish(
         mut self,
         outcome: Outcome,
         detail: String,
         wall_time_s: f64,
         autopilot: &str,
-    ) -> ServeOutput {
+    ) -> RunOutput {
         self.record();
         let plant = self.world.plant();
         let scene = plant.scene().clone();
@@ -259,17 +261,27 @@ impl FirmwareWorld {
             .as_ref()
             .and_then(|t| crate::runner::disarm_delay_s(&self.samples, t));
         let sim_time_s = self.time_s();
-        let mut landing_point_m = None;
         let used_fallback = self.companion.as_ref().map(|c| c.companion.used_fallback());
         let landing_disc_radius_m = self
             .companion
             .as_ref()
             .map(|c| c.companion.landing_disc_radius_m());
-        let map = self.companion.as_mut().map(|c| c.companion.map_report().0);
+        let (map, map_picture) = match self.companion.as_mut() {
+            Some(c) => {
+                let (report, picture) =
+                    crate::runner::companion_map(&mut c.companion, touchdown.as_ref());
+                (Some(report), Some(picture))
+            }
+            None => (None, None),
+        };
+        let mut landing_point_m = None;
+        let (mut key_frames, mut key_views) = (Vec::new(), Vec::new());
         if let Some(c) = self.companion.take() {
-            let (events, point, _frames) = c.finish();
-            self.events.extend(events);
-            landing_point_m = point;
+            let end = c.finish();
+            self.events.extend(end.events);
+            landing_point_m = end.landing_point_m;
+            key_frames = end.key_frames;
+            key_views = end.key_views;
         }
         self.events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         let texts: Vec<String> = self.events.iter().map(|e| e.text.clone()).collect();
@@ -307,9 +319,12 @@ impl FirmwareWorld {
                 &self.samples,
             )
         };
-        ServeOutput {
+        RunOutput {
             result,
             samples: self.samples,
+            key_frames,
+            map: map_picture,
+            key_views,
         }
     }
 
