@@ -236,4 +236,14 @@ fn an_address_in_use_or_a_wrong_form_is_bad_input() {
         Some(2),
         "--mavlink is the shim's: refused with firmware"
     );
+    // The built-in companion speaks ArduCopter: with PX4 it is refused, not flown.
+    let o = run(&[
+        "--px4",
+        "tcpin:127.0.0.1:0",
+        "--companion-mavlink",
+        "tcpout:127.0.0.1:5762",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--ardupilot-json"), "{err}");
 }

@@ -65,6 +65,13 @@ fn parse_tcpin(s: &str) -> Result<SocketAddr, String> {
 
 /// Runs a firmware session of `landsim serve`.
 pub fn run(args: &ServeArgs, firmware: Firmware) -> anyhow::Result<Verdict> {
+    if let (Firmware::Px4(_), Some(_)) = (firmware, &args.firmware.companion_mavlink) {
+        return Err(bad_input(
+            "--companion-mavlink needs --ardupilot-json: the built-in companion speaks ArduCopter \
+             (GUIDED, LAND); PX4 is flown by an offboard companion of its own on PX4's port \
+             (udp:14540), see docs/FIRMWARE.md",
+        ));
+    }
     let scenario = format::load_world(&args.scenario).map_err(|e| bad_input(e.to_string()))?;
     let out = args
         .out
