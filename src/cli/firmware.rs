@@ -65,6 +65,13 @@ fn parse_tcpin(s: &str) -> Result<SocketAddr, String> {
 
 /// Runs a firmware session of `landsim serve`.
 pub fn run(args: &ServeArgs, firmware: Firmware) -> anyhow::Result<Verdict> {
+    if let (Firmware::Px4(_), Some(_)) = (firmware, &args.firmware.companion_mavlink) {
+        return Err(bad_input(
+            "--companion-mavlink needs --ardupilot-json: the built-in companion speaks ArduCopter \
+             (GUIDED, LAND); PX4 is flown by an offboard companion of its own on PX4's port \
+             (udp:14540), see docs/FIRMWARE.md",
+        ));
+    }
     let scenario = format::load_world(&args.scenario).map_err(|e| bad_input(e.to_string()))?;
     let out = args
         .out
@@ -119,7 +126,9 @@ pub fn run(args: &ServeArgs, firmware: Firmware) -> anyhow::Result<Verdict> {
             )
         }
     };
-    let files = scenarios::report::write_run(&out, &output.result, &output.samples)?;
+    // The artifacts of `landsim run`: with a companion, its decision frames and map too.
+    scenarios::suite::write_artifacts(&out, &scenario.file.world.scene(), &output)
+        .map_err(|e| anyhow::anyhow!("writing the outputs into {}: {e}", out.display()))?;
     super::run::print_summary(&output.result);
     if let Some(fw) = &output.result.firmware {
         println!(
@@ -135,6 +144,12 @@ pub fn run(args: &ServeArgs, firmware: Firmware) -> anyhow::Result<Verdict> {
             fw.max_wait_s
         );
     }
-    println!("wrote {}", files.result.display());
+    println!("wrote {}", out.join("result.json").display());
+    if !output.key_frames.is_empty() {
+        println!(
+            "      {} decision frames (depth, preview and detector mask PNGs)",
+            output.key_frames.len()
+        );
+    }
     Ok(Verdict::from_ok(output.result.passed))
 }
