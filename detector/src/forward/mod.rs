@@ -31,6 +31,20 @@
 //! The band is the crate's T(z) = max(T₀, k·z²) (the Kinect's σ_z grows as z²), which is a
 //! constant width in inverse depth beyond 2 m. The A2 bias rescale, bands, classification
 //! and verdict then run unchanged.
+//!
+//! **At the sensor's rate** (30 frames/s with room to spare: about 13 ms a 640×480 frame
+//! with the roll search on one core, against 45–60 ms for the plain search; see
+//! `examples/forward_speed.rs`). Where the plain search's time went: a fresh profile and
+//! 780 line hypotheses scored over every row, at each of 13 rolls, then up to ten passes
+//! of the refinement. The roll is now chosen on a coarse profile (every fourth column of
+//! every second row, rows of two, bins eight times as wide, 20 envelope rows); only the
+//! chosen roll, and a half step beside it whose coarse score comes within 5 % of it, are
+//! searched at full resolution, the full search given a bar from the coarse line so that
+//! hopeless hypotheses stop early (the line found is the one of the full search at that
+//! roll); a score looks each row's band up in a table ([`search::BandTable`]) instead of
+//! dividing; the profile's loops do not branch on invalid readings; and the refinement
+//! takes every fourth pixel of every fourth row. The masks stay within 0.5 % of the plain
+//! search's on the real frames (tests); the plain search is kept for that comparison.
 
 pub mod profile;
 pub mod refine;
@@ -44,7 +58,7 @@ use crate::result::DetectionResult;
 use crate::rotate::RowMap;
 use crate::verdict::{judge, Components};
 use crate::Method;
-use profile::RowProfile;
+use profile::{RowProfile, Sampling};
 use refine::InversePlane;
 use search::{LineSearch, Scoring, SlopeRange};
 
@@ -72,7 +86,8 @@ pub struct ForwardConfig {
     /// real frames carry isolated readings beyond the floor (reflections, mixed pixels at
     /// depth edges), which the plain row maximum follows.
     pub drop_fraction: f64,
-    /// Column stride of the readings the search scores with (1 = every pixel).
+    /// Column stride of the readings the full-resolution search scores with (1 = every
+    /// pixel).
     pub search_stride: usize,
     /// Least-squares refinement rounds on the readings inside the band (0 = none).
     pub refine_rounds: usize,
@@ -144,6 +159,60 @@ impl InverseLine {
     }
 }
 
+/// How the search trades exactness for time (what makes the model run at the sensor's
+/// rate); [`Speed::REFERENCE`] is the plain search it is checked against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Speed {
+    /// Choose the roll on a coarse profile (these readings, rows and bins, this many
+    /// envelope rows for the line hypotheses), then search only the chosen roll and the
+    /// half steps beside it at the full resolution of [`ForwardConfig::search_stride`] and
+    /// [`ForwardConfig::candidate_rows`]; `None`: every roll at full resolution.
+    coarse: Option<(Sampling, usize)>,
+    /// Compute every row's band exactly rather than look it up ([`search::BandTable`]).
+    exact_bands: bool,
+    /// Pixel stride of the refinement (`None`: [`ForwardConfig::search_stride`]).
+    refine_stride: Option<usize>,
+    /// With a coarse search: the share of the chosen roll's coarse score a half step beside
+    /// it may fall short by and still be looked at in full.
+    half_margin: f64,
+}
+
+impl Speed {
+    /// Every roll at full resolution, exact bands, the refinement at the search's stride.
+    #[cfg(test)]
+    const REFERENCE: Self = Self {
+        coarse: None,
+        exact_bands: true,
+        refine_stride: None,
+        half_margin: 0.0,
+    };
+    /// The roll chosen on every fourth column of every second row, in profile rows of two
+    /// map rows and bins of 8·[`profile::BIN_W`], from 20 envelope rows; bands looked up;
+    /// the refinement on every fourth pixel of every fourth row. On the real frames of
+    /// `../shared/realdata` its masks differ from [`Self::REFERENCE`]'s in at most 0.31 %
+    /// of the pixels (the forward module's tests hold it to 0.5 %).
+    const FAST: Self = Self {
+        coarse: Some((
+            Sampling {
+                cols: 4,
+                rows: 2,
+                shift: 1,
+                bin_shift: 3,
+            },
+            20,
+        )),
+        exact_bands: false,
+        refine_stride: Some(4),
+        half_margin: 0.05,
+    };
+}
+
+impl Default for Speed {
+    fn default() -> Self {
+        Self::FAST
+    }
+}
+
 /// Buffers and settings of the forward-view detector; reused frame to frame.
 #[derive(Debug, Clone, Default)]
 pub struct ForwardDetector {
@@ -156,6 +225,7 @@ pub struct ForwardDetector {
     env: Vec<u16>,
     count: Vec<u32>,
     filtered: Vec<f64>,
+    speed: Speed,
     /// The line of the last frame, in rows of its roll, if one was found.
     pub line: Option<InverseLine>,
     /// The ground of the last frame as w = α·x + β·y + γ, if one was found.
@@ -215,10 +285,25 @@ impl ForwardDetector {
         // hopeless lines at every other roll. The rolls are then taken in order as before
         // (the first best one wins), so the result is the one of the plain search.
         let step = self.forward.roll_step_deg;
+        let full = (
+            Sampling::columns(self.forward.search_stride),
+            self.forward.candidate_rows,
+        );
+        let res = self.speed.coarse.unwrap_or(full);
         let n = crate::roll::angles(-max, max, step).count();
         let seed_deg = crate::roll::angles(-max, max, step).nth(n / 2);
-        let seed = seed_deg
-            .and_then(|deg| self.roll_best(frame, cfg, &sc, slopes, deg, f64::NEG_INFINITY));
+        let seed = seed_deg.and_then(|deg| {
+            self.roll_best(
+                frame,
+                cfg,
+                &sc,
+                slopes,
+                rolled(frame, deg),
+                res,
+                f64::NEG_INFINITY,
+                None,
+            )
+        });
         let bound = seed
             .as_ref()
             .map_or(f64::NEG_INFINITY, |(s, _, _)| s - 1e-9 * (1.0 + s.abs()));
@@ -228,16 +313,57 @@ impl ForwardDetector {
                 seed
             } else {
                 let beat = best.as_ref().map_or(bound, |b| b.0.max(bound));
-                self.roll_best(frame, cfg, &sc, slopes, deg, beat)
+                self.roll_best(frame, cfg, &sc, slopes, rolled(frame, deg), res, beat, None)
             };
             keep_better(&mut best, found);
         }
+        // A coarse search chose the roll only: its line and the half steps come from the
+        // full resolution (a coarse line left only where the full one finds none).
+        let mut contend = [true; 2];
+        let (half_res, half_bound) = if self.speed.coarse.is_some() {
+            if let Some((score, line, map)) = best {
+                // A half step gets its full look only where its coarse score comes within
+                // `half_margin` of the chosen roll's.
+                let centre = map.theta().to_degrees();
+                let bar = score - self.speed.half_margin * score.abs();
+                for (j, deg) in [centre - 0.5 * step, centre + 0.5 * step]
+                    .into_iter()
+                    .enumerate()
+                {
+                    if roll && deg.abs() <= max {
+                        let map = rolled(frame, deg);
+                        contend[j] = self
+                            .roll_best(frame, cfg, &sc, slopes, map, res, bar, None)
+                            .is_some();
+                    }
+                }
+                best = self
+                    .roll_best(
+                        frame,
+                        cfg,
+                        &sc,
+                        slopes,
+                        map,
+                        full,
+                        f64::NEG_INFINITY,
+                        Some(line),
+                    )
+                    .or(Some((f64::NEG_INFINITY, line, map)));
+            }
+            (full, f64::NEG_INFINITY)
+        } else {
+            (res, bound)
+        };
         // Halfway to the neighbours of the best roll (a second, finer look).
         if let Some(centre) = best.as_ref().map(|b| b.2.theta().to_degrees()) {
-            for deg in [centre - 0.5 * step, centre + 0.5 * step] {
-                if roll && deg.abs() <= max {
-                    let beat = best.as_ref().map_or(bound, |b| b.0.max(bound));
-                    let found = self.roll_best(frame, cfg, &sc, slopes, deg, beat);
+            for (j, deg) in [centre - 0.5 * step, centre + 0.5 * step]
+                .into_iter()
+                .enumerate()
+            {
+                if roll && deg.abs() <= max && contend[j] {
+                    let beat = best.as_ref().map_or(half_bound, |b| b.0.max(half_bound));
+                    let map = rolled(frame, deg);
+                    let found = self.roll_best(frame, cfg, &sc, slopes, map, half_res, beat, None);
                     keep_better(&mut best, found);
                 }
             }
@@ -251,7 +377,9 @@ impl ForwardDetector {
                 start,
                 &sc,
                 roll,
-                self.forward.search_stride,
+                self.speed
+                    .refine_stride
+                    .unwrap_or(self.forward.search_stride),
                 self.forward.refine_rounds,
             )
             .filter(|p| {
@@ -281,7 +409,8 @@ impl ForwardDetector {
                 r.plane = plane.camera_plane(k.fx, k.fy);
                 // The thesis's confidence signal: RMS of the envelope about the curve, over
                 // the rows whose envelope lies inside the band.
-                self.profile.load(frame, &map, cfg.max_depth_mm, 1);
+                self.profile
+                    .load(frame, &map, cfg.max_depth_mm, Sampling::columns(1));
                 self.envelope(cfg);
                 let mut se = 0.0;
                 let mut n = 0usize;
@@ -332,33 +461,58 @@ impl ForwardDetector {
         r
     }
 
-    /// The best line at roll `deg` (degrees) with its score and rows, if one scores above
-    /// `beat`.
+    /// The best line in rows of `map` with its score (of the readings `res.0` takes) and
+    /// rows, if one scores above `beat`; hypotheses through `res.1` envelope rows; `hint`, a
+    /// line near the best one, speeds the search up.
+    #[allow(clippy::too_many_arguments)]
     fn roll_best(
         &mut self,
         frame: &DepthFrame<'_>,
         cfg: &DetectorConfig,
         sc: &Scoring,
         slopes: SlopeRange,
-        deg: f64,
+        map: RowMap,
+        res: (Sampling, usize),
         beat: f64,
+        hint: Option<InverseLine>,
     ) -> Option<(f64, InverseLine, RowMap)> {
-        let (w, h) = (frame.width(), frame.height());
-        let k = frame.intrinsics();
-        let map = RowMap::new(deg.to_radians(), false, w, h, k.cx, k.cy);
-        self.profile
-            .load(frame, &map, cfg.max_depth_mm, self.forward.search_stride);
+        let (sampling, candidates) = res;
+        self.profile.load(frame, &map, cfg.max_depth_mm, sampling);
         self.envelope(cfg);
-        self.search
-            .best(
-                &self.filtered,
-                &self.profile,
+        self.search.exact = self.speed.exact_bands;
+        // Slopes and lines per profile row of k map rows, whose centre is map row
+        // k·h + (k − 1)/2.
+        let k = sampling.rows_per_row();
+        let per_row = SlopeRange {
+            min: slopes.min * k,
+            max: slopes.max * k,
+        };
+        let (env, profile) = (&self.filtered, &self.profile);
+        match hint {
+            Some(h) => self.search.best_with_hint(
+                env,
+                profile,
                 sc,
-                slopes,
-                self.forward.candidate_rows,
+                per_row,
+                candidates,
                 beat,
-            )
-            .map(|(line, s)| (s, line, map))
+                &InverseLine {
+                    a: h.a + h.b * 0.5 * (k - 1.0),
+                    b: h.b * k,
+                },
+            ),
+            None => self
+                .search
+                .best(env, profile, sc, per_row, candidates, beat),
+        }
+        .map(|(line, s)| {
+            let b = line.b / k;
+            let line = InverseLine {
+                a: line.a - b * 0.5 * (k - 1.0),
+                b,
+            };
+            (s, line, map)
+        })
     }
 
     /// The median-filtered envelope of the loaded profile: per row the reading below which
@@ -384,6 +538,19 @@ impl ForwardDetector {
             &mut self.filtered[..rows],
         );
     }
+}
+
+/// The rows of `frame` at roll `deg` (degrees) about its principal point.
+fn rolled(frame: &DepthFrame<'_>, deg: f64) -> RowMap {
+    let k = frame.intrinsics();
+    RowMap::new(
+        deg.to_radians(),
+        false,
+        frame.width(),
+        frame.height(),
+        k.cx,
+        k.cy,
+    )
 }
 
 /// Replaces `best` by `found` when `found` scores higher (the first of equal scores stays).

@@ -124,15 +124,20 @@ fn accumulate(
             if !sc.in_range(w) {
                 continue;
             }
-            let (lo, hi) = band(&sc.threshold, 1.0 / w);
-            let wd = 1.0 / f64::from(d);
-            if wd <= lo {
+            // The band (1/(c+T), 1/(c−T)) of ground at depth c = 1/w, decided on the depth
+            // (1/D ≤ 1/(c+T) ⇔ D ≥ c+T): the reciprocals are needed only inside it.
+            let c = 1.0 / w;
+            let t = sc.threshold.at(c);
+            let dd = f64::from(d);
+            if dd >= c + t {
                 a.support -= sc.beyond_weight;
                 continue;
             }
-            if wd >= hi {
+            if c > t && dd <= c - t {
                 continue;
             }
+            let (lo, hi) = band(&sc.threshold, c);
+            let wd = 1.0 / dd;
             a.support += 1.0;
             let half = if wd < w { w - lo } else { hi.min(2.0 * w) - w };
             let e = (wd - w) / half.max(f64::MIN_POSITIVE);

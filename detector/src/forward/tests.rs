@@ -250,6 +250,91 @@ fn line_and_plane_forms_agree() {
     assert!((back.alpha - p.alpha).abs() < 1e-15 && (back.gamma - p.gamma).abs() < 1e-12);
 }
 
+/// Share of pixels whose class differs between two masks.
+fn mask_difference(a: &[u8], b: &[u8]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).filter(|(x, y)| x != y).count() as f64 / a.len().max(1) as f64
+}
+
+/// The masks of the fast search ([`Speed::FAST`], the default) and of the plain one
+/// ([`Speed::REFERENCE`]) on `frame`, with the roll search.
+fn fast_and_reference(frame: &DepthFrame<'_>, cfg: &DetectorConfig) -> (Vec<u8>, Vec<u8>) {
+    let mut fast = ForwardDetector::new(ForwardConfig::default());
+    assert_eq!(fast.speed, Speed::FAST);
+    let mut reference = ForwardDetector {
+        speed: Speed::REFERENCE,
+        ..ForwardDetector::new(ForwardConfig::default())
+    };
+    (
+        fast.detect(frame, cfg, true).mask,
+        reference.detect(frame, cfg, true).mask,
+    )
+}
+
+#[test]
+fn the_fast_search_gives_the_reference_masks_on_built_frames() {
+    let mut boxed = View::new(1.4, 30.0, -4.0);
+    boxed.boxes.push([-0.3, 0.3, 2.0, 2.6, 0.4]);
+    let mut desk = View::new(1.5, 40.0, 2.0);
+    desk.boxes.push([-0.6, 0.6, 0.9, 3.0, 0.75]);
+    let views = [
+        View::new(1.4, 25.0, 6.0),
+        View::new(1.0, 35.0, -9.0),
+        View::new(2.0, 15.0, 0.0),
+        boxed,
+        desk,
+    ];
+    for (i, v) in views.iter().enumerate() {
+        let data = v.render(SEED + i as u64);
+        let f = DepthFrame::new(&data, W, H, v.k).unwrap();
+        let (fast, reference) = fast_and_reference(&f, &DetectorConfig::default());
+        let d = mask_difference(&fast, &reference);
+        assert!(
+            d <= 0.005,
+            "view {i}: masks differ in {:.3} % of pixels",
+            d * 100.0
+        );
+    }
+}
+
+/// On the real Kinect-class frames of `../shared/realdata` (relative to the repository
+/// root; where absent the test says so loudly and checks nothing), with the evaluation's
+/// base threshold.
+#[test]
+fn the_fast_search_gives_the_reference_masks_on_the_real_frames() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/realdata");
+    if !dir.is_dir() {
+        eprintln!(
+            "!!!!!! {} is absent: SKIPPING the fast-against-reference check on real frames !!!!!!",
+            dir.display()
+        );
+        return;
+    }
+    let mut cfg = DetectorConfig::default();
+    cfg.threshold.base_mm = 30.0;
+    let frames = crate::dataset::list_frames(&dir).unwrap();
+    assert!(!frames.is_empty());
+    for path in frames {
+        let frame = crate::dataset::read_frame(&path).unwrap();
+        let view = DepthFrame::new(
+            &frame.depth,
+            frame.width,
+            frame.height,
+            frame.meta.intrinsics,
+        )
+        .unwrap();
+        let (fast, reference) = fast_and_reference(&view, &cfg);
+        let d = mask_difference(&fast, &reference);
+        eprintln!("{}: {:.3} % of pixels differ", frame.name, d * 100.0);
+        assert!(
+            d <= 0.005,
+            "{}: masks differ in {:.3} % of pixels",
+            frame.name,
+            d * 100.0
+        );
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
