@@ -32,19 +32,19 @@
 //! constant width in inverse depth beyond 2 m. The A2 bias rescale, bands, classification
 //! and verdict then run unchanged.
 //!
-//! **At the sensor's rate** (30 frames/s with room to spare: about 13 ms a 640×480 frame
-//! with the roll search on one core, against 45–60 ms for the plain search; see
-//! `examples/forward_speed.rs`). Where the plain search's time went: a fresh profile and
-//! 780 line hypotheses scored over every row, at each of 13 rolls, then up to ten passes
-//! of the refinement. The roll is now chosen on a coarse profile (every fourth column of
-//! every second row, rows of two, bins eight times as wide, 20 envelope rows); only the
-//! chosen roll, and a half step beside it whose coarse score comes within 5 % of it, are
-//! searched at full resolution, the full search given a bar from the coarse line so that
-//! hopeless hypotheses stop early (the line found is the one of the full search at that
-//! roll); a score looks each row's band up in a table ([`search::BandTable`]) instead of
-//! dividing; the profile's loops do not branch on invalid readings; and the refinement
-//! takes every fourth pixel of every fourth row. The masks stay within 0.5 % of the plain
-//! search's on the real frames (tests); the plain search is kept for that comparison.
+//! **At the sensor's rate**: 14–20 ms a 640×480 frame with the roll search on one core of
+//! a loaded machine, against 53–62 ms for the plain search (`examples/forward_speed.rs`).
+//! Where the plain search's time went: a fresh profile and 780 line hypotheses scored over
+//! every row, at each of 13 rolls, then up to ten passes of the refinement. The roll is now
+//! chosen on a coarse profile (every fourth column of every second row, rows of two, bins
+//! eight times as wide, 20 envelope rows); only the chosen roll, and a half step beside it
+//! whose coarse score comes within 2 % of it, are searched at full resolution, the full
+//! search given a bar from the coarse line so that hopeless hypotheses stop early (the line
+//! found is the one of the full search at that roll); a score looks each row's band up in a
+//! table ([`search::BandTable`]) instead of dividing; the profile's loops do not branch on
+//! invalid readings; the refinement takes every fourth pixel of every fourth row and the
+//! envelope's RMS (`fit_rms_mm`) every second column. The masks stay within 0.5 % of the
+//! plain search's on the real frames (tests); the plain search is kept for that comparison.
 
 pub mod profile;
 pub mod refine;
@@ -175,6 +175,8 @@ struct Speed {
     /// With a coarse search: the share of the chosen roll's coarse score a half step beside
     /// it may fall short by and still be looked at in full.
     half_margin: f64,
+    /// Column stride of the envelope whose RMS about the line is `fit_rms_mm`.
+    rms_cols: usize,
 }
 
 impl Speed {
@@ -185,10 +187,13 @@ impl Speed {
         exact_bands: true,
         refine_stride: None,
         half_margin: 0.0,
+        rms_cols: 1,
     };
     /// The roll chosen on every fourth column of every second row, in profile rows of two
-    /// map rows and bins of 8·[`profile::BIN_W`], from 20 envelope rows; bands looked up;
-    /// the refinement on every fourth pixel of every fourth row. On the real frames of
+    /// map rows and bins of 8·[`profile::BIN_W`], from 20 envelope rows; a half step looked
+    /// at in full only within 2 % of the chosen roll's coarse score; bands looked up; the
+    /// refinement on every fourth pixel of every fourth row; the envelope RMS on every
+    /// second column (it moves by under 1 mm on the real frames). On the real frames of
     /// `../shared/realdata` its masks differ from [`Self::REFERENCE`]'s in at most 0.31 %
     /// of the pixels (the forward module's tests hold it to 0.5 %).
     const FAST: Self = Self {
@@ -203,7 +208,8 @@ impl Speed {
         )),
         exact_bands: false,
         refine_stride: Some(4),
-        half_margin: 0.05,
+        half_margin: 0.02,
+        rms_cols: 2,
     };
 }
 
@@ -409,8 +415,12 @@ impl ForwardDetector {
                 r.plane = plane.camera_plane(k.fx, k.fy);
                 // The thesis's confidence signal: RMS of the envelope about the curve, over
                 // the rows whose envelope lies inside the band.
-                self.profile
-                    .load(frame, &map, cfg.max_depth_mm, Sampling::columns(1));
+                self.profile.load(
+                    frame,
+                    &map,
+                    cfg.max_depth_mm,
+                    Sampling::columns(self.speed.rms_cols),
+                );
                 self.envelope(cfg);
                 let mut se = 0.0;
                 let mut n = 0usize;
