@@ -32,8 +32,8 @@
 //! constant width in inverse depth beyond 2 m. The A2 bias rescale, bands, classification
 //! and verdict then run unchanged.
 //!
-//! **At the sensor's rate**: 14–20 ms a 640×480 frame with the roll search on one core of
-//! a loaded machine, against 53–62 ms for the plain search (`examples/forward_speed.rs`).
+//! **At the sensor's rate**: 11–20 ms a 640×480 frame with the roll search on one core of
+//! a loaded machine, against 44–62 ms for the plain search (`examples/forward_speed.rs`).
 //! Where the plain search's time went: a fresh profile and 780 line hypotheses scored over
 //! every row, at each of 13 rolls, then up to ten passes of the refinement. The roll is now
 //! chosen on a coarse profile (every fourth column of every second row, rows of two, bins
