@@ -12,6 +12,7 @@ pub mod companion;
 pub mod dataset;
 pub mod format;
 pub mod link;
+pub mod procedural;
 pub mod report;
 pub mod runner;
 pub mod serve;

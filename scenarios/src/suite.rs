@@ -69,6 +69,9 @@ pub struct Entry {
     /// Every check of the run, as in its `result.json` (empty when it did not run).
     #[serde(default)]
     pub checks: Vec<CheckResult>,
+    /// The oracle's case (`[expect] outcome = "oracle"` runs only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<crate::procedural::Verdict>,
     /// The artifacts folder, relative to the suite's output folder (`desk_edge-seed1`).
     pub artifacts: PathBuf,
     /// When the run's outputs could not be written: the path and the reason. Not in
@@ -282,6 +285,7 @@ fn failed_entry(name: String, id: &RunId<'_>, seed: Option<u64>, why: String) ->
         wall_time_s: 0.0,
         failure: Some(why),
         checks: Vec::new(),
+        verdict: None,
         artifacts: id.dir.clone(),
         output_error: None,
     }
@@ -318,7 +322,6 @@ pub fn run_loaded(
     renderer: sim::kinect::RendererChoice,
     mcap: bool,
 ) -> (Entry, Option<RunResult>) {
-    let scenario = scenario.clone();
     // Seeds wrap: `seed = u64::MAX` with a second seed index is seed 0, not an overflow.
     let seed = scenario.file.seed.wrapping_add(seed_index);
     let file = stem(&scenario.path);
@@ -326,6 +329,16 @@ pub fn run_loaded(
         file: &file,
         seed_index,
         dir: PathBuf::from(run_dir_name(&file, seed)),
+    };
+    // The world of this seed, drawn once for the run and its artifacts.
+    let scenario = match scenario.resolved(seed) {
+        Ok(s) => s,
+        Err(e) => {
+            return (
+                failed_entry(scenario.name.clone(), &id, Some(seed), e.to_string()),
+                None,
+            )
+        }
     };
     let dir = out.join(&id.dir);
     let options = RunOptions {
@@ -365,7 +378,9 @@ pub fn run_loaded(
     };
     let mut failure = failed_checks(&output.result);
     let mut output_error = None;
-    if let Err(e) = write_artifacts(&dir, &scenario.file.world.scene(), &output) {
+    if let Err(e) = write_artifacts(&dir, &scenario.file.world.scene(), &output)
+        .and_then(|()| crate::procedural::write_world(&dir, &scenario).map_err(|e| e.to_string()))
+    {
         failure = Some(format!("writing artifacts: {e}"));
         output_error = Some(e.to_string());
     }
@@ -388,6 +403,7 @@ pub fn run_loaded(
         wall_time_s: r.wall_time_s,
         failure,
         checks: r.checks.clone(),
+        verdict: r.oracle.as_ref().map(|o| o.verdict),
         artifacts: id.dir,
         output_error,
     };

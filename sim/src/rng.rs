@@ -39,6 +39,9 @@ pub mod stream {
     pub const KINECT_FRAMES: u64 = 17;
     /// Depth camera spatially correlated dropout fields (materials, sunlight).
     pub const KINECT_BLOBS: u64 = 18;
+    /// The first procedural-world table (`[[world.random]]`): table `i` draws from stream
+    /// `WORLD_RANDOM + i`, so adding a table changes no other stream.
+    pub const WORLD_RANDOM: u64 = 32;
 }
 
 /// A sequential generator for one noise source: ChaCha8 seeded by `seed`, on stream `stream`.

@@ -32,7 +32,12 @@ pub struct RunArgs {
 
 /// Runs `landsim run`.
 pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
-    let scenario = format::load(&args.scenario).map_err(|e| bad_input(e.to_string()))?;
+    let loaded = format::load(&args.scenario).map_err(|e| bad_input(e.to_string()))?;
+    // The world of this seed: the `[[world.random]]` tables drawn once, for the run and the
+    // artifacts alike.
+    let scenario = loaded
+        .resolved(args.seed.unwrap_or(loaded.file.seed))
+        .map_err(|e| bad_input(e.to_string()))?;
     let out = args
         .out
         .clone()
@@ -53,6 +58,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
     let output = runner::run(&scenario, &options)
         .with_context(|| format!("running {}", args.scenario.display()))?;
     scenarios::suite::write_artifacts(&out, &scenario.file.world.scene(), &output)
+        .and_then(|()| scenarios::procedural::write_world(&out, &scenario).map_err(|e| e.to_string()))
         .map_err(|e| anyhow::anyhow!("writing the outputs into {}: {e}", out.display()))?;
     print_summary(&output.result);
     println!("wrote {}", out.join("result.json").display());

@@ -147,6 +147,48 @@ fn prepare(out: &Path, r: &ReportArgs) -> anyhow::Result<Prepared> {
     })
 }
 
+/// Prints the oracle's four cases per generator with 95 % Wilson intervals.
+fn print_oracle(stats: &[suite::summary::OracleStats]) {
+    if stats.is_empty() {
+        return;
+    }
+    let pct = |s: &suite::summary::Share| {
+        format!(
+            "{:>4} {:5.1}% [{:4.1}, {:5.1}]",
+            s.count,
+            100.0 * s.rate,
+            100.0 * s.wilson95[0],
+            100.0 * s.wilson95[1]
+        )
+    };
+    println!(
+        "{:<18} {:>4}  {:<24} {:<24} {:<24} {:<24} {:>8} {:>9}",
+        "oracle",
+        "runs",
+        "landed correctly",
+        "refused correctly",
+        "refused wrongly",
+        "LANDED WRONGLY",
+        "land s",
+        "worst m"
+    );
+    for s in stats {
+        println!(
+            "{:<18} {:>4}  {:<24} {:<24} {:<24} {:<24} {:>8} {:>9}",
+            s.file,
+            s.runs,
+            pct(&s.landed_correctly),
+            pct(&s.refused_correctly),
+            pct(&s.refused_wrongly),
+            pct(&s.landed_wrongly),
+            s.mean_time_to_land_s
+                .map_or("-".to_string(), |t| format!("{t:.1}")),
+            s.worst_clearance_m
+                .map_or("-".to_string(), |c| format!("{c:.3}")),
+        );
+    }
+}
+
 /// Writes `summary.json`, the JUnit XML, the Markdown, prints the table and the baseline
 /// comparison, and gives the verdict: with a baseline, fail only on a regression.
 fn finish(
@@ -158,6 +200,7 @@ fn finish(
     let entries = &summary.runs;
     print_table(entries);
     println!("{} passed, {} failed", summary.passed, summary.failed);
+    print_oracle(&summary.oracle);
     write_atomic(&out.join("summary.json"), summary.to_json()?.as_bytes())?;
     write_atomic(
         &out.join("report.html"),

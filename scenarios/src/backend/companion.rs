@@ -70,6 +70,9 @@ impl CompanionLink {
         address: &str,
         plant: &Plant,
     ) -> Result<Option<CompanionLink>, BackendError> {
+        let scenario = scenario
+            .resolved(seed)
+            .map_err(|e| BackendError::Companion(e.to_string()))?;
         let file = &scenario.file;
         let (Some(cfg), Some(camera_cfg)) = (&file.companion, &file.sensors.depth_camera) else {
             return Ok(None);

@@ -285,6 +285,7 @@ impl FirmwareWorld {
                 hover_windows: &[],
                 events: &texts,
                 used_fallback,
+                oracle: None,
             },
         );
         let result = RunResult {

@@ -24,6 +24,9 @@ pub struct Scenario {
     /// The items of `mission_file` (home, item 0, left out), checked and converted with
     /// [`Scenario::origin`]; empty without one.
     pub mission_items: Vec<MissionItem>,
+    /// What the `[[world.random]]` tables placed, once drawn ([`Scenario::resolved`]);
+    /// `None` for a scenario without tables or not yet drawn.
+    pub placed: Option<crate::procedural::random::Placed>,
 }
 
 impl Scenario {
@@ -215,6 +218,7 @@ fn parse_as(path: &Path, source: &str, needs: Needs) -> Result<Scenario, Scenari
         file,
         params,
         mission_items,
+        placed: None,
     })
 }
 
@@ -353,6 +357,22 @@ fn validate(
         .wind
         .validate("world.wind")
         .map_err(param_error)?;
+    for (i, table) in file.world.random.iter().enumerate() {
+        table.validate().map_err(|e| {
+            ScenarioError::invalid(path, source, &format!("world.random[{i}].{}", e.field), e.message)
+        })?;
+    }
+    // The tables are drawn once here with the file's seed: a count that cannot fit its
+    // region is an error at load, after a bounded number of placement tries.
+    let (resolved, _) = crate::procedural::resolve_file(file, file.seed).map_err(|(i, e)| {
+        ScenarioError::invalid(
+            path,
+            source,
+            &format!("world.random[{i}].{}", e.field),
+            format!("with seed {}: {}", file.seed, e.message),
+        )
+    })?;
+    let file = &resolved;
     let scene = file.world.scene();
     scene.validate().map_err(|e| {
         ScenarioError::invalid(path, source, &format!("world.{}", e.field), &e.message)
@@ -367,6 +387,14 @@ fn validate(
             .map_err(|e| prefixed_error(path, source, "sensors.depth_camera", &e))?;
     }
     validate_mission(&f, &file.mission)?;
+    if oracle_without_companion(file) {
+        return Err(ScenarioError::invalid(
+            path,
+            source,
+            "expect.outcome",
+            "outcome = \"oracle\" judges a companion's decision: add a [companion] table",
+        ));
+    }
     if let Some(companion) = &file.companion {
         companion
             .validate()
@@ -467,6 +495,10 @@ fn validate(
     sim::plant::Plant::new(&scene, &plant_config, file.seed)
         .map_err(|e| prefixed_error(path, source, "vehicle.start_position_m", &e))?;
     Ok(())
+}
+
+fn oracle_without_companion(file: &ScenarioFile) -> bool {
+    file.expect.outcome == Some(super::schema::Outcome::Oracle) && file.companion.is_none()
 }
 
 /// Height of the landing gear above the terrain at the start: resting (0) to 100 m.

@@ -106,10 +106,16 @@ pub struct World {
     /// Steady wind and gusts (`[world.wind]`).
     #[serde(default)]
     pub wind: sim::plant::WindParams,
+    /// Seeded clutter (`[[world.random]]`), drawn by the scenario seed before the run
+    /// ([`crate::procedural::random`]); a resolved world has none left.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub random: Vec<crate::procedural::random::RandomTable>,
 }
 
 impl World {
     /// The static scene this world describes: the one geometry physics and rendering share.
+    /// Only the fixed objects: draw the `[[world.random]]` tables first
+    /// ([`crate::format::Scenario::resolved`]).
     pub fn scene(&self) -> Scene {
         Scene {
             ground: self.ground.clone(),
@@ -286,6 +292,10 @@ pub enum Outcome {
     Aborted,
     /// The mission finished without landing (e.g. a hover test).
     Completed,
+    /// Only in `[expect]`: what the ground-truth oracle says the vehicle should do — land
+    /// safely in the search area if a clear disc exists there, else take the fallback
+    /// without touching anything ([`crate::procedural`]). Needs a `[companion]`.
+    Oracle,
 }
 
 impl Outcome {
@@ -297,6 +307,7 @@ impl Outcome {
             Outcome::Timeout => "timeout",
             Outcome::Aborted => "aborted",
             Outcome::Completed => "completed",
+            Outcome::Oracle => "oracle",
         }
     }
 }

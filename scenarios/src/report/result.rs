@@ -122,6 +122,13 @@ pub struct RunResult {
     /// ground and obstacle cells and areas) and the landing disc chosen on it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub map: Option<MapReport>,
+    /// What the `[[world.random]]` tables placed for this seed (the whole resolved world is
+    /// the run folder's `world.toml`); absent without tables.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<crate::procedural::random::Placed>,
+    /// The ground-truth oracle's answer and the verdict (`[expect] outcome = "oracle"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub oracle: Option<crate::procedural::OracleReport>,
 }
 
 fn shim_name() -> String {
@@ -208,6 +215,8 @@ impl RunResult {
             autopilot: SHIM_AUTOPILOT.to_string(),
             firmware: None,
             map: None,
+            world: None,
+            oracle: None,
         }
     }
 

@@ -26,6 +26,8 @@ pub struct Observed<'a> {
     pub events: &'a [String],
     /// Whether the companion took its fallback (`None` without a companion).
     pub used_fallback: Option<bool>,
+    /// The oracle's verdict, for `outcome = "oracle"`.
+    pub oracle: Option<&'a crate::procedural::OracleReport>,
 }
 
 fn check(
@@ -70,7 +72,25 @@ pub fn hover_rms(samples: &[TrajectorySample], windows: &[HoverWindow]) -> Optio
 /// Evaluates every check `expect` asks for, in a fixed order.
 pub fn evaluate(expect: &Expect, seen: &Observed<'_>) -> Vec<CheckResult> {
     let mut out = Vec::new();
-    if let Some(want) = expect.outcome {
+    if expect.outcome == Some(Outcome::Oracle) {
+        out.push(match seen.oracle {
+            Some(o) => check(
+                "oracle",
+                o.verdict.correct(),
+                None,
+                None,
+                format!("{}: {}", o.verdict.as_str(), o.detail),
+            ),
+            None => check(
+                "oracle",
+                false,
+                None,
+                None,
+                "no oracle answer: only a companion flying the built-in autopilot is judged"
+                    .to_string(),
+            ),
+        });
+    } else if let Some(want) = expect.outcome {
         out.push(check(
             "outcome",
             seen.outcome == want,
@@ -310,6 +330,7 @@ mod tests {
             hover_windows: &[],
             events: &[],
             used_fallback: None,
+            oracle: None,
         };
         let checks = evaluate(&expect, &seen);
         let c = checks
@@ -330,6 +351,7 @@ mod tests {
             hover_windows: &[],
             events,
             used_fallback,
+            oracle: None,
         }
     }
 

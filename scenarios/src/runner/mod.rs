@@ -93,6 +93,9 @@ pub enum RunError {
     /// The replay could not be written.
     #[error("replay {0}")]
     Mcap(#[from] McapError),
+    /// The `[[world.random]]` tables could not be drawn for this seed.
+    #[error("{0}")]
+    World(Box<crate::format::ScenarioError>),
 }
 
 /// What a finished run produced.
@@ -147,6 +150,10 @@ pub struct Runner {
     time_limit_ticks: u64,
     /// Set when the run has ended, with the reason.
     ended: Option<(Outcome, String)>,
+    /// What the world's tables placed (`None` without tables).
+    placed: Option<crate::procedural::random::Placed>,
+    /// The ground-truth oracle, for `[expect] outcome = "oracle"`.
+    oracle: Option<crate::procedural::OracleSetup>,
 }
 
 impl std::fmt::Debug for Runner {
@@ -269,8 +276,11 @@ impl Clients {
 impl Runner {
     /// Builds the world, the vehicle and the clients of `scenario`.
     pub fn new(scenario: &Scenario, options: &RunOptions) -> Result<Runner, RunError> {
+        let seed = options.seed.unwrap_or(scenario.file.seed);
+        let scenario = &scenario
+            .resolved(seed)
+            .map_err(|e| RunError::World(Box::new(e)))?;
         let file = &scenario.file;
-        let seed = options.seed.unwrap_or(file.seed);
         let mut sim = VehicleSim::new(scenario, seed)?;
         // The scripted flight and the companion fly as a pilot who keeps the sticks centred
         // (a LOITER hover holds its altitude); `serve` keeps the SITL receiver's throttle low.
@@ -331,6 +341,10 @@ impl Runner {
             ),
             time_limit_ticks,
             ended: None,
+            placed: scenario.placed.clone(),
+            oracle: (file.expect.outcome == Some(Outcome::Oracle))
+                .then(|| crate::procedural::OracleSetup::of(file))
+                .flatten(),
         })
     }
 
@@ -514,6 +528,24 @@ impl Runner {
             .events
             .sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         let event_texts: Vec<String> = self.clients.events.iter().map(|e| e.text.clone()).collect();
+        let used_fallback = self
+            .clients
+            .companion
+            .as_ref()
+            .map(|c| c.companion.used_fallback());
+        let oracle = self.oracle.as_ref().map(|o| {
+            o.judge(&crate::procedural::Happened {
+                crashed: crash.is_some(),
+                used_fallback: used_fallback == Some(true),
+                touchdown: touchdown.as_ref().map(|t| {
+                    let clear = match (self.expect.min_obstacle_clearance_m, t.clearance_m) {
+                        (Some(limit), Some(c)) => c >= limit,
+                        _ => true,
+                    };
+                    ([t.position_m[0], t.position_m[1]], t.on_terrain && clear)
+                }),
+            })
+        });
         let checks = checks::evaluate(
             &self.expect,
             &checks::Observed {
@@ -525,11 +557,8 @@ impl Runner {
                 samples: &self.samples,
                 hover_windows: self.clients.mission.hover_windows(),
                 events: &event_texts,
-                used_fallback: self
-                    .clients
-                    .companion
-                    .as_ref()
-                    .map(|c| c.companion.used_fallback()),
+                used_fallback,
+                oracle: oracle.as_ref(),
             },
         );
         if let Some(log) = self.clients.tlog.take() {
@@ -573,6 +602,8 @@ impl Runner {
                 .map(|c| c.companion.landing_disc_radius_m()),
             mavlink_packets: self.clients.gcs.packets_sent() + self.clients.vehicle.packets_sent(),
             events: std::mem::take(&mut self.clients.events),
+            world: self.placed.take(),
+            oracle,
             ..RunResult::new(
                 self.name.clone(),
                 self.seed,

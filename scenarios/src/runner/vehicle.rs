@@ -37,6 +37,9 @@ impl std::fmt::Debug for World {
 impl World {
     /// The plant and sensors of `scenario`, every noise stream derived from `seed`.
     pub fn new(scenario: &Scenario, seed: u64) -> Result<World, RunError> {
+        let scenario = scenario
+            .resolved(seed)
+            .map_err(|e| RunError::World(Box::new(e)))?;
         let file = &scenario.file;
         let plant = Plant::new(&file.world.scene(), &plant_config(file), seed)
             .map_err(|e| RunError::Plant(e.to_string()))?;

@@ -110,6 +110,7 @@ pub(crate) mod tests {
                 limit: Some(0.5),
                 detail: "near".into(),
             }],
+            verdict: None,
             artifacts: PathBuf::from("desk_edge-seed1"),
             output_error: None,
         }

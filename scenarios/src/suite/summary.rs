@@ -55,6 +55,102 @@ pub struct Summary {
     pub failed: usize,
     /// Every run, in suite order.
     pub runs: Vec<Entry>,
+    /// Per scenario file judged by the oracle (`[expect] outcome = "oracle"`): the four
+    /// cases with 95 % Wilson intervals, mean time to land and the worst clearance.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub oracle: Vec<OracleStats>,
+}
+
+/// A count of runs with its share and 95 % Wilson interval.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Share {
+    /// Runs in this case.
+    pub count: usize,
+    /// `count / runs`.
+    pub rate: f64,
+    /// 95 % Wilson score interval of the rate.
+    pub wilson95: [f64; 2],
+}
+
+impl Share {
+    fn of(count: usize, runs: usize) -> Share {
+        Share {
+            count,
+            rate: if runs > 0 {
+                count as f64 / runs as f64
+            } else {
+                0.0
+            },
+            wilson95: crate::sweep::landing::wilson95(count, runs),
+        }
+    }
+}
+
+/// The oracle statistics of one scenario file (a generator) over its seeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OracleStats {
+    /// The scenario file stem.
+    pub file: String,
+    /// Runs judged (runs that could not be flown are left out).
+    pub runs: usize,
+    /// Landed safely in the search area.
+    pub landed_correctly: Share,
+    /// Refused (fallback) when no disc existed.
+    pub refused_correctly: Share,
+    /// Did not land although a disc existed.
+    pub refused_wrongly: Share,
+    /// Landed unsafely or outside the area, or crashed: safety failures.
+    pub landed_wrongly: Share,
+    /// Runs that did what the oracle says (landed or refused correctly).
+    pub success: Share,
+    /// Mean time from start to touchdown over the correct landings, seconds.
+    pub mean_time_to_land_s: Option<f64>,
+    /// Smallest exact tip-to-obstacle clearance over the touchdowns, metres.
+    pub worst_clearance_m: Option<f64>,
+}
+
+/// The oracle statistics of `runs`, per scenario file in order of first appearance.
+pub fn oracle_stats(runs: &[Entry]) -> Vec<OracleStats> {
+    use crate::procedural::Verdict;
+    let mut files: Vec<&str> = Vec::new();
+    for e in runs.iter().filter(|e| e.verdict.is_some()) {
+        if !files.contains(&e.file.as_str()) {
+            files.push(&e.file);
+        }
+    }
+    files
+        .into_iter()
+        .map(|file| {
+            let judged: Vec<&Entry> = runs
+                .iter()
+                .filter(|e| e.file == file && e.verdict.is_some())
+                .collect();
+            let n = judged.len();
+            let count = |v: Verdict| judged.iter().filter(|e| e.verdict == Some(v)).count();
+            let landings: Vec<f64> = judged
+                .iter()
+                .filter(|e| e.verdict == Some(Verdict::LandedCorrectly))
+                .filter_map(|e| e.time_to_land_s)
+                .collect();
+            let worst = judged
+                .iter()
+                .filter_map(|e| e.clearance_m)
+                .fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.min(c))));
+            let correct = count(Verdict::LandedCorrectly) + count(Verdict::RefusedCorrectly);
+            OracleStats {
+                file: file.to_string(),
+                runs: n,
+                landed_correctly: Share::of(count(Verdict::LandedCorrectly), n),
+                refused_correctly: Share::of(count(Verdict::RefusedCorrectly), n),
+                refused_wrongly: Share::of(count(Verdict::RefusedWrongly), n),
+                landed_wrongly: Share::of(count(Verdict::LandedWrongly), n),
+                success: Share::of(correct, n),
+                mean_time_to_land_s: (!landings.is_empty())
+                    .then(|| landings.iter().sum::<f64>() / landings.len() as f64),
+                worst_clearance_m: worst,
+            }
+        })
+        .collect()
 }
 
 impl Summary {
@@ -69,6 +165,7 @@ impl Summary {
             shard,
             passed,
             failed: runs.len() - passed,
+            oracle: oracle_stats(&runs),
             runs,
         }
     }
