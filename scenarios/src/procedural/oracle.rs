@@ -229,7 +229,7 @@ impl Oracle {
     }
 
     /// The largest clear disc with its centre in the search area: `None` when no centre is
-    /// off every footprint; radius infinite when the world has no footprint.
+    /// [`RADIUS_RESOLUTION_M`] off every footprint; radius infinite when the world has no footprint.
     pub fn largest(&self) -> Option<DiscAt> {
         let c = self.center();
         let mut hi = self.area.radius_m + self.clearance(c);
@@ -239,8 +239,9 @@ impl Oracle {
                 radius_m: f64::INFINITY,
             });
         }
-        let mut best = self.find(0.0)?;
-        let mut lo = 0.0;
+        // A centre must be at least the resolution off every footprint to count at all.
+        let mut best = self.find(RADIUS_RESOLUTION_M)?;
+        let mut lo = RADIUS_RESOLUTION_M;
         hi += RADIUS_RESOLUTION_M;
         while hi - lo > RADIUS_RESOLUTION_M {
             let mid = 0.5 * (lo + hi);

@@ -138,7 +138,8 @@ proptest! {
         prop_assert!(!exists || loose, "the oracle found a disc no grid point comes close to");
         let largest = o.largest().map_or(0.0, |d| d.radius_m);
         prop_assert!(largest >= grid_best - 1e-4, "largest {largest} < grid {grid_best}");
-        prop_assert!(largest <= grid_best + slack + 1e-4, "largest {largest} ≫ grid {grid_best}");
+        // The grid point nearest the best centre may lie outside the area: up to a step away.
+        prop_assert!(largest <= grid_best + 2.0 * h, "largest {largest} ≫ grid {grid_best}");
     }
 }
 
