@@ -58,7 +58,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
     let output = runner::run(&scenario, &options)
         .with_context(|| format!("running {}", args.scenario.display()))?;
     scenarios::suite::write_artifacts(&out, &scenario.file.world.scene(), &output)
-        .and_then(|()| scenarios::procedural::write_world(&out, &scenario).map_err(|e| e.to_string()))
+        .and_then(|()| {
+            scenarios::procedural::write_world(&out, &scenario).map_err(|e| e.to_string())
+        })
         .map_err(|e| anyhow::anyhow!("writing the outputs into {}: {e}", out.display()))?;
     print_summary(&output.result);
     println!("wrote {}", out.join("result.json").display());

@@ -359,7 +359,12 @@ fn validate(
         .map_err(param_error)?;
     for (i, table) in file.world.random.iter().enumerate() {
         table.validate().map_err(|e| {
-            ScenarioError::invalid(path, source, &format!("world.random[{i}].{}", e.field), e.message)
+            ScenarioError::invalid(
+                path,
+                source,
+                &format!("world.random[{i}].{}", e.field),
+                e.message,
+            )
         })?;
     }
     // The tables are drawn once here with the file's seed: a count that cannot fit its

@@ -202,7 +202,9 @@ pub fn convex_hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
             Box::new(pts.iter().rev())
         };
         for &p in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(p);
@@ -277,7 +279,9 @@ mod tests {
         };
         assert_eq!(v.len(), 4);
         for p in v {
-            assert!(((p.x - 1.0).abs() - 0.5).abs() < 1e-9 && ((p.y - 2.0).abs() - 1.0).abs() < 1e-9);
+            assert!(
+                ((p.x - 1.0).abs() - 0.5).abs() < 1e-9 && ((p.y - 2.0).abs() - 1.0).abs() < 1e-9
+            );
         }
     }
 }

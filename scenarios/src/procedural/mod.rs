@@ -114,10 +114,12 @@ pub fn write_world(dir: &Path, scenario: &Scenario) -> Result<(), crate::report:
     if scenario.placed.is_none() {
         return Ok(());
     }
-    let text = scenario.world_toml().map_err(|e| crate::report::ReportError::Io {
-        path: dir.join(WORLD_FILE),
-        source: std::io::Error::other(e.to_string()),
-    })?;
+    let text = scenario
+        .world_toml()
+        .map_err(|e| crate::report::ReportError::Io {
+            path: dir.join(WORLD_FILE),
+            source: std::io::Error::other(e.to_string()),
+        })?;
     landsim_files::write_atomic(&dir.join(WORLD_FILE), text.as_bytes())?;
     Ok(())
 }
@@ -297,7 +299,11 @@ impl OracleSetup {
                             "landed {clearance:.3} m from the nearest footprint, under the \
                              safety radius {:.3} m{}",
                             self.safety_radius_m,
-                            if judge_ok { "" } else { " (the exact judge failed it)" }
+                            if judge_ok {
+                                ""
+                            } else {
+                                " (the exact judge failed it)"
+                            }
                         ),
                     )
                 }

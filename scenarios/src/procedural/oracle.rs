@@ -138,9 +138,8 @@ fn segment_segment(a: DVec2, b: DVec2, c: DVec2, d: DVec2, out: &mut Vec<DVec2>)
 fn intersect(p: &Curve, q: &Curve, out: &mut Vec<DVec2>) {
     match (*p, *q) {
         (Curve::Circle(c1, r1), Curve::Circle(c2, r2)) => circle_circle(c1, r1, c2, r2, out),
-        (Curve::Circle(c, r), Curve::Segment(a, b)) | (Curve::Segment(a, b), Curve::Circle(c, r)) => {
-            circle_segment(c, r, a, b, out)
-        }
+        (Curve::Circle(c, r), Curve::Segment(a, b))
+        | (Curve::Segment(a, b), Curve::Circle(c, r)) => circle_segment(c, r, a, b, out),
         (Curve::Segment(a, b), Curve::Segment(c, d)) => segment_segment(a, b, c, d, out),
     }
 }
@@ -176,7 +175,10 @@ impl Oracle {
     /// Whether `p` may be the centre of a clear disc of radius `r` (within [`TOLERANCE_M`]).
     pub fn admissible(&self, p: DVec2, r: f64) -> bool {
         p.distance(self.center()) <= self.area.radius_m + TOLERANCE_M
-            && self.footprints.iter().all(|f| f.distance_to_point(p) >= r - TOLERANCE_M)
+            && self
+                .footprints
+                .iter()
+                .all(|f| f.distance_to_point(p) >= r - TOLERANCE_M)
     }
 
     /// Every candidate centre for radius `r` (see the module documentation).
@@ -190,7 +192,9 @@ impl Oracle {
                 continue;
             }
             match f {
-                Footprint::Disc { center, radius } => curves.push(Curve::Circle(*center, radius + r)),
+                Footprint::Disc { center, radius } => {
+                    curves.push(Curve::Circle(*center, radius + r))
+                }
                 Footprint::Polygon(v) => {
                     for (a, b) in super::footprint::edges(v) {
                         let e = b - a;
@@ -220,7 +224,9 @@ impl Oracle {
 
     /// A centre of a clear disc of radius `r` in the search area, if there is one.
     pub fn find(&self, r: f64) -> Option<DVec2> {
-        self.candidates(r).into_iter().find(|p| self.admissible(*p, r))
+        self.candidates(r)
+            .into_iter()
+            .find(|p| self.admissible(*p, r))
     }
 
     /// Whether a clear disc of radius `r` exists.
@@ -271,7 +277,11 @@ impl Oracle {
             .filter(|p| self.admissible(*p, r))
             .map(|p| (self.clearance(p), p))
             .collect();
-        scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.x.total_cmp(&b.1.x)).then(a.1.y.total_cmp(&b.1.y)));
+        scored.sort_by(|a, b| {
+            b.0.total_cmp(&a.0)
+                .then(a.1.x.total_cmp(&b.1.x))
+                .then(a.1.y.total_cmp(&b.1.y))
+        });
         let mut out = vec![first];
         for (d, p) in scored {
             if out.len() >= DISCS_LISTED {
@@ -311,7 +321,10 @@ mod tests {
         let f = vec![Footprint::rectangle(DVec2::ZERO, DVec2::new(2.0, 2.0), 0.0)];
         let o = Oracle::new(f, area(1.5));
         let d = o.largest().unwrap();
-        assert!((d.radius_m - 0.5).abs() < 2.0 * RADIUS_RESOLUTION_M, "{d:?}");
+        assert!(
+            (d.radius_m - 0.5).abs() < 2.0 * RADIUS_RESOLUTION_M,
+            "{d:?}"
+        );
         assert!(o.exists(0.5 - 1e-6));
         assert!(!o.exists(0.5 + 1e-4));
     }

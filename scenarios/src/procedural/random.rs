@@ -285,7 +285,10 @@ impl RandomTable {
             ));
         }
         if hi > MAX_COUNT {
-            return Err(bad("count", format!("expected at most {MAX_COUNT} objects")));
+            return Err(bad(
+                "count",
+                format!("expected at most {MAX_COUNT} objects"),
+            ));
         }
         check_pair("size_m", &limits::SIZE_M, self.size_m)?;
         if let Some(y) = self.size_y_m {
@@ -323,7 +326,10 @@ impl RandomTable {
             .chain([("materials", m.diffuse + m.specular + m.ir_absorbing)])
         {
             if w >= WEIGHT_MAX {
-                return Err(bad(name, format!("expected weights summing below {WEIGHT_MAX}")));
+                return Err(bad(
+                    name,
+                    format!("expected weights summing below {WEIGHT_MAX}"),
+                ));
             }
         }
         self.region.validate("region")?;

@@ -179,15 +179,35 @@ fn every_generator_loads_and_draws_for_many_seeds() {
         }
     }
     names.sort();
-    assert_eq!(names, ["cluttered_floor", "garden", "no_zone", "office", "warehouse_aisle"]);
+    assert_eq!(
+        names,
+        [
+            "cluttered_floor",
+            "garden",
+            "no_zone",
+            "office",
+            "warehouse_aisle"
+        ]
+    );
 }
 
 #[test]
 fn adding_a_table_changes_no_other_table_draw() {
-    let region = Region::Rectangle { center_m: [0.0, 0.0], size_m: [20.0, 20.0] };
+    let region = Region::Rectangle {
+        center_m: [0.0, 0.0],
+        size_m: [20.0, 20.0],
+    };
     let one = vec![table([3, 3], [0.1, 0.3], 0.0, region)];
     let mut two = one.clone();
-    two.push(table([2, 2], [0.1, 0.3], 0.0, Region::Rectangle { center_m: [30.0, 0.0], size_m: [5.0, 5.0] }));
+    two.push(table(
+        [2, 2],
+        [0.1, 0.3],
+        0.0,
+        Region::Rectangle {
+            center_m: [30.0, 0.0],
+            size_m: [5.0, 5.0],
+        },
+    ));
     let scene = sim::scene::Scene::default();
     let a = resolve(&one, &scene, [-9.0, 0.0], 5).unwrap();
     let b = resolve(&two, &scene, [-9.0, 0.0], 5).unwrap();
@@ -204,14 +224,42 @@ const BASE: &str = "[sensors.depth_camera]\n[companion]\n[expect]\noutcome = \"o
 #[test]
 fn bad_tables_are_refused_with_their_line_and_field() {
     let cases = [
-        ("count = [5, 2]\nsize_m = [0.1, 0.2]\n", "world.random[0].count", "inverted"),
-        ("count = [1, 2]\nsize_m = [0.3, 0.2]\n", "world.random[0].size_m", "inverted"),
-        ("count = [1, 2]\nsize_m = [-0.3, 0.2]\n", "world.random[0].size_m", "expected"),
-        ("count = [1, 2]\nsize_m = [0.1, nan]\n", "world.random[0].size_m", "expected"),
-        ("count = [1, 2]\nsize_m = [0.1, 0.2]\ngap_m = inf\n", "world.random[0].gap_m", "expected"),
-        ("count = [1, 2]\nsize_m = [0.1, 0.2]\nkinds = { box = -1 }\n", "world.random[0].kinds.box", "weight"),
+        (
+            "count = [5, 2]\nsize_m = [0.1, 0.2]\n",
+            "world.random[0].count",
+            "inverted",
+        ),
+        (
+            "count = [1, 2]\nsize_m = [0.3, 0.2]\n",
+            "world.random[0].size_m",
+            "inverted",
+        ),
+        (
+            "count = [1, 2]\nsize_m = [-0.3, 0.2]\n",
+            "world.random[0].size_m",
+            "expected",
+        ),
+        (
+            "count = [1, 2]\nsize_m = [0.1, nan]\n",
+            "world.random[0].size_m",
+            "expected",
+        ),
+        (
+            "count = [1, 2]\nsize_m = [0.1, 0.2]\ngap_m = inf\n",
+            "world.random[0].gap_m",
+            "expected",
+        ),
+        (
+            "count = [1, 2]\nsize_m = [0.1, 0.2]\nkinds = { box = -1 }\n",
+            "world.random[0].kinds.box",
+            "weight",
+        ),
         // 200 boxes of 0.5 m with a 0.5 m gap in a 3 m square cannot fit
-        ("count = [200, 200]\nsize_m = [0.5, 0.5]\ngap_m = 0.5\n", "world.random[0].count", "no place"),
+        (
+            "count = [200, 200]\nsize_m = [0.5, 0.5]\ngap_m = 0.5\n",
+            "world.random[0].count",
+            "no place",
+        ),
     ];
     for (body, field, word) in cases {
         let text = format!(
@@ -223,6 +271,9 @@ fn bad_tables_are_refused_with_their_line_and_field() {
         let at = e.at.expect("located");
         assert!(at.line >= 3, "{e}");
     }
-    let e = parse("[sensors.depth_camera]\n[[mission]]\nstep = \"arm\"\n[expect]\noutcome = \"oracle\"\n").unwrap_err();
+    let e = parse(
+        "[sensors.depth_camera]\n[[mission]]\nstep = \"arm\"\n[expect]\noutcome = \"oracle\"\n",
+    )
+    .unwrap_err();
     assert_eq!(e.field.as_deref(), Some("expect.outcome"), "{e}");
 }
