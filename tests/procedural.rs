@@ -57,11 +57,13 @@ fn world_toml_reloads_and_flies_the_same_trajectory() {
 }
 
 /// The lowest success rate (landed or refused correctly) each generator must reach over the
-/// slice, set from the measured figures (docs/TUNING.md): a little under what was measured,
-/// so one unlucky world does not fail CI while a real regression does.
+/// slice. Measured over 20 seeds each: 100 % for every generator, 95 % Wilson lower bound
+/// 83.9 % (docs/PROCEDURAL.md). The floors sit under the measured rate by a few runs in 50
+/// (0.9: five wrong refusals; `no_zone` 0.95, its refusal needs no detection luck), so one
+/// unlucky world does not fail CI while a real regression does. Landed-wrongly must be 0.
 const MIN_SUCCESS: [(&str, f64); 5] = [
     ("cluttered_floor", 0.9),
-    ("garden", 0.8),
+    ("garden", 0.9),
     ("no_zone", 0.95),
     ("office", 0.9),
     ("warehouse_aisle", 0.9),
