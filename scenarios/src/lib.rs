@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod backend;
+pub mod camera_link;
 pub mod companion;
 pub mod dataset;
 pub mod format;

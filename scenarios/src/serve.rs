@@ -17,6 +17,8 @@
 //! simulation itself stays deterministic in its inputs, and those now include packet arrival
 //! ticks, which depend on the wall clock.
 
+use crate::camera_link::wire::Keys;
+use crate::camera_link::{CameraFeed, CameraLinkError, CameraServer, Endpoint};
 use crate::format::schema::Outcome;
 use crate::format::Scenario;
 use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
@@ -32,6 +34,9 @@ use autopilot_shim::transport::{Address, Incoming, Signing, TransportError, Tran
 use autopilot_shim::Autopilot;
 use mavlink::dialects::ardupilotmega::MavMessage;
 use mavlink::MavHeader;
+use mavlink::dialects::ardupilotmega::SYSTEM_TIME_DATA;
+use sim::kinect::{Kinect, RendererChoice};
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -56,6 +61,29 @@ pub struct ServeOptions {
     pub origin: GeoOrigin,
     /// MAVLink 2 signing.
     pub signing: Option<Signing>,
+    /// Publish the depth camera over Zenoh (`--camera zenoh[:ENDPOINT]`).
+    pub camera: Option<CameraOptions>,
+}
+
+/// The camera link of a served session.
+#[derive(Debug, Clone)]
+pub struct CameraOptions {
+    /// Where to listen.
+    pub endpoint: Endpoint,
+    /// The `<vehicle>` of the keys.
+    pub vehicle: String,
+    /// Wait for the companions' acks at every frame.
+    pub lockstep: Option<LockstepOptions>,
+}
+
+/// `--lockstep`: the world waits for its companions.
+#[derive(Debug, Clone, Copy)]
+pub struct LockstepOptions {
+    /// Companions to wait for before the first step.
+    pub companions: usize,
+    /// Longest wall-clock wait, for the companions to register and for each frame's acks
+    /// and MAVLink messages.
+    pub timeout: Duration,
 }
 
 /// Why serving failed.
@@ -78,6 +106,15 @@ pub enum ServeError {
         /// The cause.
         source: std::io::Error,
     },
+    /// The camera link could not be opened or failed.
+    #[error(transparent)]
+    Camera(#[from] CameraLinkError),
+    /// A camera link was asked for and the scenario has no depth camera.
+    #[error("scenario {0} has no [sensors.depth_camera] to publish")]
+    NoCamera(String),
+    /// The depth camera could not be built.
+    #[error("depth camera: {0}")]
+    Kinect(String),
 }
 
 /// What a served session produced.
@@ -87,6 +124,8 @@ pub struct ServeOutput {
     pub result: RunResult,
     /// The sampled trajectory (truth).
     pub samples: Vec<TrajectorySample>,
+    /// Depth frames published on the camera link (`None` without one).
+    pub camera_frames: Option<u64>,
 }
 
 /// The network side of the session: links, endpoint, sequence numbers, log, events.
@@ -98,6 +137,10 @@ struct Session {
     tlog: Option<TlogWriter>,
     tlog_path: Option<PathBuf>,
     events: Vec<Event>,
+    /// MAVLink messages received per (system, component), since the start.
+    received: BTreeMap<(u32, u8), u64>,
+    camera: Option<CameraFeed>,
+    lockstep: Option<LockstepOptions>,
 }
 
 impl Session {
@@ -147,11 +190,134 @@ impl Session {
         self.log(stamp, &bytes)
     }
 
-    /// One control tick: everything received in, everything due out.
+    /// One control tick: everything received in, everything due out, then the camera frame
+    /// due (with its barrier and, in lockstep, the wait for the acks).
     fn control_tick(&mut self, ap: &mut Autopilot, now: f64) -> Result<(), ServeError> {
         let stamp = sim_time_to_tlog_us(now);
         let time_us = (now * 1e6).round() as u64;
+        self.receive(ap, now)?;
+        let (common, streams) = self.endpoint.tick_links(ap, time_us);
+        for msg in common {
+            self.send(&msg, stamp, now)?;
+        }
+        for (link, msgs) in streams.into_iter().enumerate() {
+            for msg in msgs {
+                self.send_on(Some(link), &msg, stamp, now)?;
+            }
+        }
+        if let Some(mut feed) = self.camera.take() {
+            let delivered = self.deliver_frame(&mut feed, ap, now);
+            self.camera = Some(feed);
+            delivered?;
+        }
+        Ok(())
+    }
+
+    /// A frame due now: the SYSTEM_TIME barrier on every link, the publication, and in
+    /// lockstep the wait for the acks and the MAVLink messages they count.
+    fn deliver_frame(
+        &mut self,
+        feed: &mut CameraFeed,
+        ap: &mut Autopilot,
+        now: f64,
+    ) -> Result<(), ServeError> {
+        let stamp = sim_time_to_tlog_us(now);
+        let seq = feed.deliver(now, |delivery_time_us| {
+            let barrier = MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
+                time_unix_usec: 0,
+                time_boot_ms: (delivery_time_us / 1000) as u32,
+            });
+            self.send(&barrier, stamp, now)
+        })?;
+        match (seq, self.lockstep) {
+            (Some(seq), Some(lockstep)) => self.await_acks(feed, ap, now, seq, lockstep),
+            _ => Ok(()),
+        }
+    }
+
+    /// Waits (at most `lockstep.timeout` of wall time) for an ack of `seq` from every
+    /// registered companion and for the MAVLink messages each ack counts, processing them
+    /// at world time `now`. What does not come in time is a `companion_late` event.
+    fn await_acks(
+        &mut self,
+        feed: &mut CameraFeed,
+        ap: &mut Autopilot,
+        now: f64,
+        seq: u64,
+        lockstep: LockstepOptions,
+    ) -> Result<(), ServeError> {
+        let deadline = Instant::now() + lockstep.timeout;
+        let mut waiting: BTreeSet<String> = feed.server().companions().clone();
+        // Acked, still to receive: (name, (system, component), messages sent in total).
+        let mut counted: Vec<(String, (u32, u8), u64)> = Vec::new();
+        loop {
+            if !counted.is_empty() {
+                let got = self.receive(ap, now)?;
+                counted.retain(|(_, from, sent)| self.received.get(from).copied().unwrap_or(0) < *sent);
+                if got == 0 && !counted.is_empty() {
+                    std::thread::sleep(Duration::from_micros(50));
+                }
+            }
+            // A companion that dropped its token is no longer waited for.
+            let alive = feed.server().companions();
+            waiting.retain(|n| alive.contains(n));
+            if waiting.is_empty() && counted.is_empty() {
+                return Ok(());
+            }
+            if Instant::now() >= deadline {
+                break;
+            }
+            if waiting.is_empty() {
+                continue;
+            }
+            let until = if counted.is_empty() {
+                deadline
+            } else {
+                (Instant::now() + Duration::from_millis(1)).min(deadline)
+            };
+            match feed.server().next_ack(until) {
+                Some((name, Ok(ack))) if ack.delivery_seq == seq && waiting.remove(&name) => {
+                    let from = (u32::from(ack.mavlink_system), ack.mavlink_component);
+                    if ack.mavlink_sent > self.received.get(&from).copied().unwrap_or(0) {
+                        counted.push((name, from, ack.mavlink_sent));
+                    }
+                }
+                Some((name, Err(e))) => self.events.push(Event {
+                    time_s: now,
+                    text: format!("camera link: ack from {name} refused: {e}"),
+                }),
+                // An ack of an earlier frame (after its timeout), or a repeat.
+                _ => {}
+            }
+        }
+        let secs = lockstep.timeout.as_secs_f64();
+        for name in waiting {
+            self.events.push(Event {
+                time_s: now,
+                text: format!(
+                    "companion_late: {name} delivery_seq {seq}: no ack within {secs} s"
+                ),
+            });
+        }
+        for (name, from, sent) in counted {
+            let got = self.received.get(&from).copied().unwrap_or(0);
+            self.events.push(Event {
+                time_s: now,
+                text: format!(
+                    "companion_late: {name} delivery_seq {seq}: acked with {sent} MAVLink \
+                     messages sent by {}/{}, {got} arrived within {secs} s",
+                    from.0, from.1
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Receives what the links hold and answers it; how many messages came.
+    fn receive(&mut self, ap: &mut Autopilot, now: f64) -> Result<usize, ServeError> {
+        let stamp = sim_time_to_tlog_us(now);
         let received = self.transports.receive_tagged();
+        let count = received.len();
         for onset in self.transports.take_flood_onsets() {
             self.events.push(Event {
                 time_s: now,
@@ -166,18 +332,26 @@ impl Session {
                     raw,
                 } => {
                     self.packets += 1;
+                    *self
+                        .received
+                        .entry((header.system_id, header.component_id))
+                        .or_default() += 1;
                     self.log(stamp, &raw)?;
                     for reply in self.endpoint.handle_from(link, ap, &header, &message) {
                         self.send(&reply, stamp, now)?;
                     }
                 }
                 Incoming::Undecodable {
+                    header,
                     message_id,
                     payload,
                     raw,
-                    ..
                 } => {
                     self.packets += 1;
+                    *self
+                        .received
+                        .entry((header.system_id, header.component_id))
+                        .or_default() += 1;
                     self.log(stamp, &raw)?;
                     let seq = self.sequence;
                     if let Some(bytes) = autopilot_shim::endpoint::unsupported_command_ack(
@@ -191,16 +365,7 @@ impl Session {
                 }
             }
         }
-        let (common, streams) = self.endpoint.tick_links(ap, time_us);
-        for msg in common {
-            self.send(&msg, stamp, now)?;
-        }
-        for (link, msgs) in streams.into_iter().enumerate() {
-            for msg in msgs {
-                self.send_on(Some(link), &msg, stamp, now)?;
-            }
-        }
-        Ok(())
+        Ok(count)
     }
 }
 
@@ -219,7 +384,28 @@ pub fn serve(
     let seed = options.seed.unwrap_or(scenario.file.seed);
     // The links first: a port already taken fails before any other work.
     let transports = Transports::open(&options.addresses, options.signing.as_ref())?;
+    // Then the camera link: a malformed vehicle name, an endpoint that cannot be bound, or
+    // a scenario without a camera fail before the world is built.
+    let server = match &options.camera {
+        Some(c) => {
+            if scenario.file.sensors.depth_camera.is_none() {
+                return Err(ServeError::NoCamera(scenario.name.clone()));
+            }
+            Keys::new(&c.vehicle).map_err(CameraLinkError::from)?;
+            Some(CameraServer::open(&c.endpoint, &c.vehicle, c.lockstep.is_some())?)
+        }
+        None => None,
+    };
     let mut sim = VehicleSim::new(scenario, seed)?;
+    let camera = match (server, &scenario.file.sensors.depth_camera) {
+        (Some(server), Some(config)) => {
+            let kinect = Kinect::new(&scenario.file.world.scene(), config, RendererChoice::Auto, seed)
+                .map_err(|e| ServeError::Kinect(e.to_string()))?;
+            Some(CameraFeed::new(server, kinect, config))
+        }
+        _ => None,
+    };
+    let lockstep = options.camera.as_ref().and_then(|c| c.lockstep);
     let tlog = match &options.tlog {
         Some(path) => Some(TlogWriter::create(path).map_err(|source| ServeError::Tlog {
             path: path.clone(),
@@ -235,11 +421,38 @@ pub fn serve(
         tlog,
         tlog_path: options.tlog.clone(),
         events: Vec::new(),
+        received: BTreeMap::new(),
+        camera,
+        lockstep,
     };
-    ready(&session.transports.local_addresses());
-    let limit_ticks = options
-        .duration_s
-        .map(|d| (d.max(0.0) * f64::from(PHYSICS_HZ)).ceil() as u64);
+    let mut bound = session.transports.local_addresses();
+    if let Some(feed) = session.camera.as_mut() {
+        bound.push(format!("zenoh {}", feed.server().endpoint()));
+    }
+    ready(&bound);
+    // In lockstep the world starts once its companions have registered (or the timeout
+    // has passed), and stops at the scenario's time limit unless told otherwise.
+    let mut registered = 0;
+    if let (Some(l), Some(feed)) = (lockstep, session.camera.as_mut()) {
+        let alive = feed
+            .server()
+            .wait_for_companions(l.companions, Instant::now() + l.timeout)
+            .len();
+        registered = alive;
+        if alive < l.companions {
+            session.events.push(Event {
+                time_s: 0.0,
+                text: format!(
+                    "companion_absent: {alive} of {} companions registered within {} s",
+                    l.companions,
+                    l.timeout.as_secs_f64()
+                ),
+            });
+        }
+    }
+    let duration_s = options.duration_s.or(lockstep.map(|_| scenario.file.expect.time_limit_s));
+    let limit_ticks = duration_s.map(|d| (d.max(0.0) * f64::from(PHYSICS_HZ)).ceil() as u64);
+    let mut was_armed = false;
     let mut samples = Vec::new();
     let wall = Instant::now();
     let mut max_lag_s: f64 = 0.0;
@@ -260,9 +473,32 @@ pub fn serve(
         if sim.plant().crash().is_some() {
             break;
         }
+        if lockstep.is_some() {
+            let armed = sim.autopilot().armed();
+            if was_armed && !armed && flight_touchdown(sim.plant(), &samples).is_some() {
+                stop_reason = "landed and disarmed".into();
+                break;
+            }
+            was_armed = armed;
+            if tick % STEPS_PER_SAMPLE == 0 {
+                if let Some(feed) = session.camera.as_mut() {
+                    let alive = feed.server().companions().len();
+                    if alive > 0 {
+                        registered = alive;
+                    } else if registered > 0 {
+                        stop_reason = "the companions left".into();
+                        break;
+                    }
+                }
+            }
+        }
+        if let Some(feed) = session.camera.as_mut() {
+            let truth = sim.plant().truth();
+            feed.capture_if_due(tick, truth.position_m, truth.attitude, sim.time_s());
+        }
         let control = sim.is_control_tick();
         sim.step(|ap, now| session.control_tick(ap, now))?;
-        if control {
+        if control && lockstep.is_none() {
             let ahead = sim.time_s() / options.speedup - wall.elapsed().as_secs_f64();
             if ahead > 0.0 {
                 std::thread::sleep(Duration::from_secs_f64(ahead.min(0.1)));
@@ -286,10 +522,12 @@ pub fn serve(
     let (outcome, detail) = if let Some(c) = &crash {
         (Outcome::Crashed, c.clone())
     } else if touchdown.is_some() && !sim.autopilot().armed() {
-        (
-            Outcome::Landed,
-            format!("landed and disarmed; {stop_reason}"),
-        )
+        let detail = if stop_reason == "landed and disarmed" {
+            stop_reason
+        } else {
+            format!("landed and disarmed; {stop_reason}")
+        };
+        (Outcome::Landed, detail)
     } else {
         (Outcome::Completed, stop_reason)
     };
@@ -310,5 +548,9 @@ pub fn serve(
             &samples,
         )
     };
-    Ok(ServeOutput { result, samples })
+    Ok(ServeOutput {
+        result,
+        samples,
+        camera_frames: session.camera.as_ref().map(CameraFeed::published),
+    })
 }

@@ -125,6 +125,7 @@ pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
         tlog: args.tlog.then(|| out.join("flight.tlog")),
         origin,
         signing,
+        camera: None,
     };
     let stop = Arc::new(AtomicBool::new(false));
     {

@@ -310,6 +310,7 @@ impl FirmwareWorld {
         ServeOutput {
             result,
             samples: self.samples,
+            camera_frames: None,
         }
     }
 

@@ -398,10 +398,7 @@ impl Runner {
         }
         if let Some(c) = self.clients.companion.as_mut() {
             let tick = self.sim.plant().tick();
-            let period_ticks = (c.camera.period_s() * f64::from(PHYSICS_HZ))
-                .round()
-                .max(1.0) as u64;
-            if tick.is_multiple_of(period_ticks) {
+            if tick.is_multiple_of(camera_period_ticks(&c.camera)) {
                 let truth = self.sim.plant().truth();
                 c.camera
                     .capture(truth.position_m, truth.attitude, self.sim.time_s());
@@ -727,6 +724,11 @@ pub(crate) fn companion_setup(
         ground_below_vehicle_m: plant.layout().com_height_above_feet_m(),
         landing_disc_radius_m: cfg.landing_disc_radius_m(airframe),
     }
+}
+
+/// Physics ticks between two shutters of `camera` (the shutter opens at every multiple).
+pub(crate) fn camera_period_ticks(camera: &Kinect) -> u64 {
+    (camera.period_s() * f64::from(PHYSICS_HZ)).round().max(1.0) as u64
 }
 
 /// Hands a delivered Kinect frame to the companion as the detector's frame (a frame the
