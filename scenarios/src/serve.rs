@@ -33,8 +33,8 @@ use autopilot_shim::mavlink::streams::GeoOrigin;
 use autopilot_shim::transport::{Address, Incoming, Signing, TransportError, Transports};
 use autopilot_shim::Autopilot;
 use mavlink::dialects::ardupilotmega::MavMessage;
-use mavlink::MavHeader;
 use mavlink::dialects::ardupilotmega::SYSTEM_TIME_DATA;
+use mavlink::MavHeader;
 use sim::kinect::{Kinect, RendererChoice};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
@@ -253,7 +253,9 @@ impl Session {
         loop {
             if !counted.is_empty() {
                 let got = self.receive(ap, now)?;
-                counted.retain(|(_, from, sent)| self.received.get(from).copied().unwrap_or(0) < *sent);
+                counted.retain(|(_, from, sent)| {
+                    self.received.get(from).copied().unwrap_or(0) < *sent
+                });
                 if got == 0 && !counted.is_empty() {
                     std::thread::sleep(Duration::from_micros(50));
                 }
@@ -294,9 +296,7 @@ impl Session {
         for name in waiting {
             self.events.push(Event {
                 time_s: now,
-                text: format!(
-                    "companion_late: {name} delivery_seq {seq}: no ack within {secs} s"
-                ),
+                text: format!("companion_late: {name} delivery_seq {seq}: no ack within {secs} s"),
             });
         }
         for (name, from, sent) in counted {
@@ -392,15 +392,24 @@ pub fn serve(
                 return Err(ServeError::NoCamera(scenario.name.clone()));
             }
             Keys::new(&c.vehicle).map_err(CameraLinkError::from)?;
-            Some(CameraServer::open(&c.endpoint, &c.vehicle, c.lockstep.is_some())?)
+            Some(CameraServer::open(
+                &c.endpoint,
+                &c.vehicle,
+                c.lockstep.is_some(),
+            )?)
         }
         None => None,
     };
     let mut sim = VehicleSim::new(scenario, seed)?;
     let camera = match (server, &scenario.file.sensors.depth_camera) {
         (Some(server), Some(config)) => {
-            let kinect = Kinect::new(&scenario.file.world.scene(), config, RendererChoice::Auto, seed)
-                .map_err(|e| ServeError::Kinect(e.to_string()))?;
+            let kinect = Kinect::new(
+                &scenario.file.world.scene(),
+                config,
+                RendererChoice::Auto,
+                seed,
+            )
+            .map_err(|e| ServeError::Kinect(e.to_string()))?;
             Some(CameraFeed::new(server, kinect, config))
         }
         _ => None,
@@ -450,7 +459,9 @@ pub fn serve(
             });
         }
     }
-    let duration_s = options.duration_s.or(lockstep.map(|_| scenario.file.expect.time_limit_s));
+    let duration_s = options
+        .duration_s
+        .or(lockstep.map(|_| scenario.file.expect.time_limit_s));
     let limit_ticks = duration_s.map(|d| (d.max(0.0) * f64::from(PHYSICS_HZ)).ceil() as u64);
     let mut was_armed = false;
     let mut samples = Vec::new();

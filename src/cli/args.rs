@@ -25,6 +25,9 @@ pub fn real(range: Range) -> impl Fn(&str) -> Result<f64, String> + Clone + Send
 /// `serve --speedup`: simulated seconds per wall-clock second.
 pub const SPEEDUP: Range = Range::closed(0.01, 1_000.0, "");
 
+/// `serve --companion-timeout`: the longest wall-clock wait for a companion, seconds.
+pub const COMPANION_TIMEOUT_S: Range = Range::closed(0.01, 3_600.0, "s");
+
 /// `detect --depth-scale`: depth units per metre in a PNG (1000 = mm, 5000 = TUM RGB-D).
 pub const DEPTH_SCALE: Range = Range::closed(1.0, 100_000.0, "units/m");
 

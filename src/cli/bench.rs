@@ -8,6 +8,7 @@
 use super::Verdict;
 use anyhow::Context;
 use autopilot_shim::Mode;
+use scenarios::camera_link;
 use scenarios::format::{self, Scenario};
 use scenarios::runner::{self, RunOptions, VehicleSim};
 use serde::Serialize;
@@ -35,6 +36,9 @@ pub struct BenchArgs {
     /// Depth renderer for the camera figures: gpu, cpu or auto.
     #[arg(long, default_value = "auto")]
     pub renderer: String,
+    /// Measure only the camera link figures (frame delivery over Zenoh).
+    #[arg(long)]
+    pub camera_link_only: bool,
 }
 
 /// One measured figure.
@@ -235,6 +239,30 @@ fn with_scattered(scenario: &Scenario, n: usize) -> (Scenario, f64) {
 /// median of 60 frames, each timed alone, after 5 untimed ones (the median, not the mean, so
 /// that a burst of load from elsewhere on a shared machine does not decide the figure).
 fn kinect_frame_ms(renderer: &str, ideal: bool, extra: usize) -> anyhow::Result<(f64, String)> {
+    let mut kinect = bench_kinect(renderer, ideal, extra)?;
+    let name = kinect.renderer_name();
+    let position = glam::DVec3::new(0.0, 0.0, 2.0);
+    // Steady state: the first frames pay one-off costs (the software rasteriser compiles its
+    // shaders at the first draw, buffers are first touched), so they are not timed.
+    let (warm_up, frames) = (5, 60);
+    let mut shoot = |k: usize| {
+        let attitude = glam::DQuat::from_rotation_x(0.02 * (k as f64).sin());
+        kinect.capture_now(position, attitude, k as f64 / 30.0);
+    };
+    (0..warm_up).for_each(&mut shoot);
+    let times: Vec<f64> = (warm_up..warm_up + frames)
+        .map(|k| {
+            let start = Instant::now();
+            shoot(k);
+            1e3 * start.elapsed().as_secs_f64()
+        })
+        .collect();
+    Ok((median(times), name))
+}
+
+/// The Kinect (640×480 defaults) of the depth-frame figures over six boxes and `extra`
+/// scattered obstacles.
+fn bench_kinect(renderer: &str, ideal: bool, extra: usize) -> anyhow::Result<sim::kinect::Kinect> {
     use sim::scene::{Material, Obstacle, Scene, Shape};
     let mut scene = Scene::default();
     for i in 0..6 {
@@ -267,26 +295,173 @@ fn kinect_frame_ms(renderer: &str, ideal: bool, extra: usize) -> anyhow::Result<
     let choice: sim::kinect::RendererChoice = renderer
         .parse()
         .map_err(|e| super::bad_input(format!("--renderer: {e}")))?;
-    let mut kinect = sim::kinect::Kinect::new(&scene, &config, choice, 1)
-        .map_err(|e| anyhow::anyhow!("depth camera: {e}"))?;
-    let name = kinect.renderer_name();
-    let position = glam::DVec3::new(0.0, 0.0, 2.0);
-    // Steady state: the first frames pay one-off costs (the software rasteriser compiles its
-    // shaders at the first draw, buffers are first touched), so they are not timed.
-    let (warm_up, frames) = (5, 60);
-    let mut shoot = |k: usize| {
-        let attitude = glam::DQuat::from_rotation_x(0.02 * (k as f64).sin());
-        kinect.capture_now(position, attitude, k as f64 / 30.0);
+    sim::kinect::Kinect::new(&scene, &config, choice, 1)
+        .map_err(|e| anyhow::anyhow!("depth camera: {e}"))
+}
+
+/// A free loopback port for the camera link figures.
+fn free_port() -> anyhow::Result<u16> {
+    Ok(std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port())
+}
+
+/// A 640×480 frame rendered with the full error model, as the camera link publishes it.
+fn link_frame(
+    kinect: &mut sim::kinect::Kinect,
+    k: u64,
+) -> (camera_link::wire::DepthHeader, Vec<u16>) {
+    let attitude = glam::DQuat::from_rotation_x(0.02 * (k as f64).sin());
+    let (f, _) = kinect.capture_now(glam::DVec3::new(0.0, 0.0, 2.0), attitude, k as f64 / 30.0);
+    let time_us = (f.capture_time_s * 1e6) as u64;
+    let header = camera_link::wire::DepthHeader {
+        delivery_seq: k,
+        frame_index: k,
+        capture_time_us: time_us,
+        delivery_time_us: time_us,
+        width: f.width,
+        height: f.height,
+        fx: f.intrinsics.fx,
+        fy: f.intrinsics.fy,
+        cx: f.intrinsics.cx,
+        cy: f.intrinsics.cy,
+        depth_unit_m: camera_link::wire::DEPTH_UNIT_M,
+        flags: 0,
     };
-    (0..warm_up).for_each(&mut shoot);
-    let times: Vec<f64> = (warm_up..warm_up + frames)
-        .map(|k| {
+    (header, f.depth_mm.clone())
+}
+
+const LINK_FRAMES: (u64, u64) = (5, 60);
+
+/// Median ms from a rendered 640×480 frame to the same frame decoded by a Rust subscriber
+/// in this process (encode, Zenoh over TCP loopback, decode).
+fn camera_link_rust_ms(renderer: &str) -> anyhow::Result<f64> {
+    let endpoint = camera_link::Endpoint::parse(&format!("tcp/127.0.0.1:{}", free_port()?))?;
+    let mut server = camera_link::CameraServer::open(&endpoint, "bench", true)?;
+    let client = camera_link::CameraClient::connect(&endpoint, "bench", "rust")?;
+    let mut kinect = bench_kinect(renderer, false, 0)?;
+    let truth = camera_link::wire::TruthPose {
+        delivery_seq: 0,
+        frame_index: 0,
+        capture_time_us: 0,
+        camera_position_m: [0.0; 3],
+        camera_orientation_wxyz: [1.0, 0.0, 0.0, 0.0],
+        vehicle_position_m: [0.0; 3],
+    };
+    let mut depth = Vec::new();
+    let mut times = Vec::new();
+    let (warm_up, frames) = LINK_FRAMES;
+    // The subscription takes a moment to reach the publisher: frames until the first arrives.
+    let deadline = Instant::now() + std::time::Duration::from_secs(10);
+    for k in 0..warm_up + frames {
+        let (header, image) = link_frame(&mut kinect, k);
+        let start = Instant::now();
+        server.publish(&camera_link::Delivery {
+            header,
+            depth: &image,
+            truth: &truth,
+        })?;
+        let got = client.next_frame(std::time::Duration::from_millis(500), &mut depth);
+        let ms = 1e3 * start.elapsed().as_secs_f64();
+        match got {
+            Some(Ok(h)) if h.delivery_seq == k => {
+                if k >= warm_up {
+                    times.push(ms);
+                }
+            }
+            Some(Err(e)) => anyhow::bail!("camera link bench: {e}"),
+            _ if Instant::now() < deadline => {}
+            _ => anyhow::bail!("camera link bench: the subscriber got no frame"),
+        }
+    }
+    Ok(median(times))
+}
+
+/// Median ms from a rendered 640×480 frame published to a Python companion
+/// (`landsim_client`) until its ack is back: an upper bound of render → Python subscriber.
+/// `None` when python3 with landsim_client is not there.
+fn camera_link_python_ms(renderer: &str) -> anyhow::Result<Option<f64>> {
+    const SCRIPT: &str = "import sys\nfrom landsim_client import Camera\n\
+with Camera(sys.argv[1], vehicle='bench', name='py') as c:\n    c.register()\n\
+    while (f := c.next(timeout=5)) is not None:\n        c.ack(f)\n";
+    let endpoint = camera_link::Endpoint::parse(&format!("tcp/127.0.0.1:{}", free_port()?))?;
+    let mut server = camera_link::CameraServer::open(&endpoint, "bench", true)?;
+    let Ok(mut child) = std::process::Command::new("python3")
+        .args(["-c", SCRIPT, &endpoint.to_string()])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+    else {
+        return Ok(None);
+    };
+    let registered = !server
+        .wait_for_companions(1, Instant::now() + std::time::Duration::from_secs(15))
+        .is_empty();
+    let result = (|| {
+        if !registered {
+            return Ok(None);
+        }
+        let mut kinect = bench_kinect(renderer, false, 0)?;
+        let truth = camera_link::wire::TruthPose {
+            delivery_seq: 0,
+            frame_index: 0,
+            capture_time_us: 0,
+            camera_position_m: [0.0; 3],
+            camera_orientation_wxyz: [1.0, 0.0, 0.0, 0.0],
+            vehicle_position_m: [0.0; 3],
+        };
+        let (warm_up, frames) = LINK_FRAMES;
+        let mut times = Vec::new();
+        for k in 0..warm_up + frames {
+            let (header, image) = link_frame(&mut kinect, k);
             let start = Instant::now();
-            shoot(k);
-            1e3 * start.elapsed().as_secs_f64()
-        })
-        .collect();
-    Ok((median(times), name))
+            server.publish(&camera_link::Delivery {
+                header,
+                depth: &image,
+                truth: &truth,
+            })?;
+            let deadline = start + std::time::Duration::from_secs(5);
+            loop {
+                match server.next_ack(deadline) {
+                    Some((_, Ok(a))) if a.delivery_seq == k => break,
+                    Some(_) => {}
+                    None => anyhow::bail!("camera link bench: no ack from Python"),
+                }
+            }
+            if k >= warm_up {
+                times.push(1e3 * start.elapsed().as_secs_f64());
+            }
+        }
+        Ok(Some(median(times)))
+    })();
+    let _ = child.kill();
+    let _ = child.wait();
+    result
+}
+
+/// The camera link figures.
+fn camera_link_figures(args: &BenchArgs, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+    let r = args.repeats;
+    let ms = measure(r, || camera_link_rust_ms(&args.renderer))?;
+    figures.push(figure(
+        "camera link: frame to Rust subscriber",
+        ms,
+        "ms/frame",
+        Some(2.0),
+        false,
+        "640×480 rendered frame → encode → Zenoh TCP loopback → decoded in-process (median)",
+    ));
+    match camera_link_python_ms(&args.renderer)? {
+        Some(ms) => figures.push(figure(
+            "camera link: frame to Python and ack back",
+            ms,
+            "ms/frame",
+            Some(2.0),
+            false,
+            "640×480 frame → landsim_client decodes (numpy) → ack received; bounds render → Python subscriber",
+        )),
+        None => eprintln!("bench: python3 with landsim_client not found; Python camera link figure skipped"),
+    }
+    Ok(())
 }
 
 /// Frames per second of one detector method on a 640×480 synthetic down-facing frame with
@@ -356,9 +531,18 @@ fn figure(
 
 /// Measures every figure.
 pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
-    let scenario = load_scenario(&args.scenario)?;
     let r = args.repeats;
     let mut figures = Vec::new();
+    if args.camera_link_only {
+        camera_link_figures(args, &mut figures)?;
+        return Ok(BenchReport {
+            machine: machine(),
+            landsim_version: env!("CARGO_PKG_VERSION").to_string(),
+            repeats: r,
+            figures,
+        });
+    }
+    let scenario = load_scenario(&args.scenario)?;
     let steps = measure(r, || physics_steps_per_s(&scenario))?;
     figures.push(figure(
         "physics steps per second",
@@ -480,6 +664,7 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
         ),
     ));
     scattered_figures(&camera_scenario, r, &mut figures)?;
+    camera_link_figures(args, &mut figures)?;
     figures.push(figure(
         "peak memory of the process",
         peak_memory_mb(),

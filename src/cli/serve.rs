@@ -5,12 +5,14 @@ use super::{args, bad_input, Verdict};
 use anyhow::Context;
 use autopilot_shim::mavlink::streams::GeoOrigin;
 use autopilot_shim::transport::{signing::load_key, Address, Signing, TransportError};
+use scenarios::camera_link::{self, wire, Endpoint};
 use scenarios::format;
-use scenarios::serve::{self, ServeOptions};
+use scenarios::serve::{self, CameraOptions, LockstepOptions, ServeOptions};
 use sim::limits;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::Duration;
 
 /// Arguments of `landsim serve`.
 #[derive(clap::Args, Debug)]
@@ -53,6 +55,28 @@ pub struct ServeArgs {
     /// With --signing-key: also accept unsigned and MAVLink 1 input.
     #[arg(long)]
     pub allow_unsigned: bool,
+    /// Publish the depth camera over Zenoh: `zenoh` (listens on tcp/127.0.0.1:7447) or
+    /// `zenoh:tcp/HOST:PORT` (see docs/CAMERA.md).
+    #[arg(long, value_name = "zenoh[:ENDPOINT]", value_parser = parse_camera)]
+    pub camera: Option<Endpoint>,
+    /// The <vehicle> chunk of the camera keys, landsim/<vehicle>/camera/… (default: the
+    /// MAVLink system id, 1).
+    #[arg(long, value_name = "NAME", requires = "camera", value_parser = parse_vehicle)]
+    pub vehicle: Option<String>,
+    /// Wait at every camera frame for every registered companion's ack (no wall-clock
+    /// pacing; the run ends at the scenario's time limit, on a landed and disarmed vehicle,
+    /// or when the companions leave).
+    #[arg(long, requires = "camera")]
+    pub lockstep: bool,
+    /// With --lockstep: companions to wait for before the first step.
+    #[arg(long, value_name = "N", default_value_t = 1, requires = "lockstep",
+          value_parser = clap::value_parser!(u16).range(1..=64))]
+    pub companions: u16,
+    /// With --lockstep: the longest wall-clock wait for the companions to register and for
+    /// each frame's acks, seconds (then companion_absent / companion_late events).
+    #[arg(long, value_name = "SECONDS", default_value_t = 5.0, requires = "lockstep",
+          value_parser = args::real(args::COMPANION_TIMEOUT_S))]
+    pub companion_timeout: f64,
     /// Real firmware in place of autopilot_shim (--ardupilot-json, --px4).
     #[command(flatten)]
     pub firmware: super::firmware::FirmwareArgs,
@@ -89,8 +113,25 @@ fn parse_home(s: &str) -> Result<GeoOrigin, String> {
     })
 }
 
+/// `--camera zenoh[:ENDPOINT]`.
+fn parse_camera(s: &str) -> Result<Endpoint, String> {
+    camera_link::parse_camera_spec(s).map_err(|e| e.to_string())
+}
+
+/// `--vehicle NAME`: one chunk of a key expression.
+fn parse_vehicle(s: &str) -> Result<String, String> {
+    wire::check_name("vehicle", s).map_err(|e| e.to_string())?;
+    Ok(s.to_string())
+}
+
 /// Runs `landsim serve`.
 pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
+    if args.camera.is_some() && args.firmware.firmware().is_some() {
+        return Err(bad_input(
+            "--camera: the camera link is served with autopilot_shim only, not with real firmware"
+                .to_string(),
+        ));
+    }
     if let Some(firmware) = args.firmware.firmware() {
         return super::firmware::run(args, firmware);
     }
@@ -125,7 +166,17 @@ pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
         tlog: args.tlog.then(|| out.join("flight.tlog")),
         origin,
         signing,
-        camera: None,
+        camera: args.camera.clone().map(|endpoint| CameraOptions {
+            endpoint,
+            vehicle: args
+                .vehicle
+                .clone()
+                .unwrap_or_else(|| scenarios::link::VEHICLE_SYSTEM_ID.to_string()),
+            lockstep: args.lockstep.then(|| LockstepOptions {
+                companions: usize::from(args.companions),
+                timeout: Duration::from_secs_f64(args.companion_timeout),
+            }),
+        }),
     };
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -151,6 +202,10 @@ pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
         Err(e @ serve::ServeError::Transport(TransportError::Io { .. })) => {
             return Err(bad_input(e.to_string()))
         }
+        // So is a camera link that cannot be opened, or a scenario without a camera.
+        Err(e @ (serve::ServeError::Camera(_) | serve::ServeError::NoCamera(_))) => {
+            return Err(bad_input(format!("--camera: {e}")))
+        }
         Err(e) => {
             return Err(
                 anyhow::Error::new(e).context(format!("serving {}", args.scenario.display()))
@@ -172,6 +227,9 @@ pub fn run(args: &ServeArgs) -> anyhow::Result<Verdict> {
             l.clients_refused,
             l.flood_episodes
         );
+    }
+    if let Some(n) = output.camera_frames {
+        println!("published {n} depth frames on the camera link");
     }
     println!("wrote {}", files.result.display());
     if let Some(t) = &options.tlog {

@@ -82,7 +82,9 @@ impl Endpoint {
             bad("expected tcp/HOST:PORT with HOST an IP address ([…] for IPv6) and PORT 1–65535")
         })?;
         if address.port() == 0 {
-            return Err(bad("expected a port 1–65535 (a companion must know the port)"));
+            return Err(bad(
+                "expected a port 1–65535 (a companion must know the port)",
+            ));
         }
         Ok(Endpoint { address })
     }
@@ -410,7 +412,6 @@ impl CameraClient {
     }
 }
 
-
 /// The world's camera on the link: the scenario's Kinect (error model and frame faults
 /// included) feeding a [`CameraServer`], one publication per delivered frame.
 pub struct CameraFeed {
@@ -532,8 +533,8 @@ impl CameraFeed {
         // The vehicle at the shutter, from the camera pose: camera = vehicle · mount.
         let vehicle_attitude =
             (frame.camera_orientation * self.mount.body_from_optical().inverse()).normalize();
-        let vehicle_position =
-            frame.camera_position_m - vehicle_attitude * glam::DVec3::from_array(self.mount.position_m);
+        let vehicle_position = frame.camera_position_m
+            - vehicle_attitude * glam::DVec3::from_array(self.mount.position_m);
         let q = frame.camera_orientation;
         let truth = TruthPose {
             delivery_seq: seq,

@@ -769,22 +769,24 @@ mod tests {
             (1e-3f64..1e4, 1e-3f64..1e4, -1e4f64..1e4, -1e4f64..1e4),
             (1e-6f32..1.0, any::<u32>()),
         )
-            .prop_map(|((seq, index, capture, lag), (w, h), (fx, fy, cx, cy), (unit, flags))| {
-                DepthHeader {
-                    delivery_seq: seq,
-                    frame_index: index,
-                    capture_time_us: capture / 2,
-                    delivery_time_us: capture / 2 + u64::from(lag),
-                    width: w,
-                    height: h,
-                    fx,
-                    fy,
-                    cx,
-                    cy,
-                    depth_unit_m: unit,
-                    flags,
-                }
-            })
+            .prop_map(
+                |((seq, index, capture, lag), (w, h), (fx, fy, cx, cy), (unit, flags))| {
+                    DepthHeader {
+                        delivery_seq: seq,
+                        frame_index: index,
+                        capture_time_us: capture / 2,
+                        delivery_time_us: capture / 2 + u64::from(lag),
+                        width: w,
+                        height: h,
+                        fx,
+                        fy,
+                        cx,
+                        cy,
+                        depth_unit_m: unit,
+                        flags,
+                    }
+                },
+            )
     }
 
     proptest! {
