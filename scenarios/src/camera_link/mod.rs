@@ -117,7 +117,13 @@ pub fn parse_camera_spec(text: &str) -> Result<Endpoint, CameraLinkError> {
 fn open_session(endpoint: &Endpoint, listen: bool) -> Result<zenoh::Session, CameraLinkError> {
     let open_err = |e: zenoh::Error| CameraLinkError::Open {
         endpoint: endpoint.to_string(),
-        message: e.to_string(),
+        // Zenoh appends the source location of each cause; the first cause is the message.
+        message: e
+            .to_string()
+            .split(" at /")
+            .next()
+            .unwrap_or_default()
+            .to_string(),
     };
     let list = format!("[\"{endpoint}\"]");
     let mut config = zenoh::Config::default();
@@ -129,7 +135,6 @@ fn open_session(endpoint: &Endpoint, listen: bool) -> Result<zenoh::Session, Cam
     for (key, value) in [
         ("mode", "\"peer\""),
         ("scouting/multicast/enabled", "false"),
-        ("scouting/gossip/enabled", "false"),
         (&format!("{used}/endpoints"), list.as_str()),
         (&format!("{unused}/endpoints"), "[]"),
         // Fail now, not later, when the endpoint cannot be bound or reached.
