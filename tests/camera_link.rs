@@ -172,17 +172,25 @@ fn a_companion_that_never_acks_is_late_and_the_run_is_still_judged() {
     require_python_module("pymavlink", "pymavlink");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("late");
+    // The timeout also bounds the wait for the token: long enough for Python to start on a
+    // busy machine.
     let r = lockstep_run(
         &out,
         "silent",
-        &["--duration", "0.3", "--companion-timeout", "0.1"],
+        &["--duration", "0.1", "--companion-timeout", "5"],
     );
     let late = event_texts(&r)
         .into_iter()
         .filter(|e| e.starts_with("companion_late: tiny delivery_seq "))
         .count();
-    // ~9 frames in 0.3 s at 30 Hz, each waited for 0.1 s.
-    assert!(late >= 5, "companion_late per frame: {r}");
+    // 3 frames in 0.1 s at 30 Hz, each waited for 5 s.
+    assert!(late >= 2, "companion_late per frame: {r}");
+    assert!(
+        !event_texts(&r)
+            .iter()
+            .any(|e| e.starts_with("companion_absent")),
+        "{r}"
+    );
     assert_eq!(r["passed"], true, "{r}");
     assert!(out.join("trajectory.csv").exists());
 }
