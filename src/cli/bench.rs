@@ -381,9 +381,14 @@ fn camera_link_rust_ms(renderer: &str) -> anyhow::Result<f64> {
 /// (`landsim_client`) until its ack is back: an upper bound of render → Python subscriber.
 /// `None` when python3 with landsim_client is not there.
 fn camera_link_python_ms(renderer: &str) -> anyhow::Result<Option<f64>> {
-    const SCRIPT: &str = "import sys\nfrom landsim_client import Camera\n\
-with Camera(sys.argv[1], vehicle='bench', name='py') as c:\n    c.register()\n\
-    while (f := c.next(timeout=5)) is not None:\n        c.ack(f)\n";
+    const SCRIPT: &str = concat!(
+        "import sys\n",
+        "from landsim_client import Camera\n",
+        "with Camera(sys.argv[1], vehicle='bench', name='py') as c:\n",
+        "    c.register()\n",
+        "    while (f := c.next(timeout=5)) is not None:\n",
+        "        c.ack(f)\n",
+    );
     let endpoint = camera_link::Endpoint::parse(&format!("tcp/127.0.0.1:{}", free_port()?))?;
     let mut server = camera_link::CameraServer::open(&endpoint, "bench", true)?;
     let Ok(mut child) = std::process::Command::new("python3")
