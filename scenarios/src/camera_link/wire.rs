@@ -756,7 +756,8 @@ mod tests {
         assert_eq!(k.ack("py").expect("valid"), "landsim/1/camera/ack/py");
         assert_eq!(k.companion("py").expect("valid"), "landsim/1/companion/py");
         assert_eq!(Keys::last_chunk("landsim/1/companion/py"), "py");
-        for bad in ["", "a/b", "*", "**", "a$b", "é", &"x".repeat(65)] {
+        let long = "x".repeat(65);
+        for bad in ["", "a/b", "*", "**", "a$b", "é", long.as_str()] {
             assert!(Keys::new(bad).is_err(), "{bad:?}");
             assert!(k.ack(bad).is_err(), "{bad:?}");
         }
