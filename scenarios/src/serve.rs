@@ -13,6 +13,13 @@
 //! The links read a bounded amount per tick whatever peers send
 //! ([`autopilot_shim::transport::budget`]), so a flood on one cannot hold up the loop.
 //!
+//! With [`ServeOptions::camera`] the scenario's depth camera is published over Zenoh
+//! ([`crate::camera_link`], `docs/CAMERA.md`); in lockstep each delivered frame is a
+//! barrier: `SYSTEM_TIME` on every link, the frame, then the wait for every registered
+//! companion's ack and the MAVLink messages it counts (bounded by the timeout; then a
+//! `companion_late` event), processed at the frame's world time. There is no wall-clock
+//! pacing in lockstep, so the same companion gives the same trajectory.
+//!
 //! The serve loop is the one place here that reads the wall clock — for pacing only; the
 //! simulation itself stays deterministic in its inputs, and those now include packet arrival
 //! ticks, which depend on the wall clock.
