@@ -407,10 +407,7 @@ impl Runner {
         }
         if let Some(c) = self.clients.companion.as_mut() {
             let tick = self.sim.plant().tick();
-            let period_ticks = (c.camera.period_s() * f64::from(PHYSICS_HZ))
-                .round()
-                .max(1.0) as u64;
-            if tick.is_multiple_of(period_ticks) {
+            if tick.is_multiple_of(camera_period_ticks(&c.camera)) {
                 let truth = self.sim.plant().truth();
                 c.camera
                     .capture(truth.position_m, truth.attitude, self.sim.time_s());
@@ -787,6 +784,11 @@ pub(crate) fn hand_over_frame(
         Some(rec) => rec.depth_frame(frame, companion.frame_mask(frame.frame_index), now),
         None => Ok(()),
     }
+}
+
+/// Physics ticks between two shutters of `camera` (the shutter opens at every multiple).
+pub(crate) fn camera_period_ticks(camera: &Kinect) -> u64 {
+    (camera.period_s() * f64::from(PHYSICS_HZ)).round().max(1.0) as u64
 }
 
 /// Hands a delivered Kinect frame to the companion as the detector's frame (a frame the
