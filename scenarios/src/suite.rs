@@ -10,6 +10,7 @@
 //! (comparison with an earlier summary, and the Markdown table of a CI job summary).
 
 pub mod baseline;
+
 pub mod junit;
 pub mod summary;
 
@@ -369,12 +370,23 @@ pub fn run_loaded(
         failure = Some(format!("writing artifacts: {e}"));
         output_error = Some(e.to_string());
     }
-    let r = &output.result;
-    let entry = Entry {
+    let entry = entry_of(&output.result, &id, failure, output_error);
+    (entry, Some(output.result))
+}
+
+/// The entry of a run that produced `r`; `failure` is why it failed beyond its checks
+/// (already including the failed checks when they are to be named).
+fn entry_of(
+    r: &RunResult,
+    id: &RunId<'_>,
+    failure: Option<String>,
+    output_error: Option<String>,
+) -> Entry {
+    Entry {
         scenario: r.scenario.clone(),
-        file: file.clone(),
-        seed_index,
-        seed: Some(seed),
+        file: id.file.to_string(),
+        seed_index: id.seed_index,
+        seed: Some(r.seed),
         passed: r.passed && failure.is_none(),
         outcome: r.outcome.clone(),
         touchdown_m: r.touchdown.as_ref().map(|t| t.position_m),
@@ -388,10 +400,9 @@ pub fn run_loaded(
         wall_time_s: r.wall_time_s,
         failure,
         checks: r.checks.clone(),
-        artifacts: id.dir,
+        artifacts: id.dir.clone(),
         output_error,
-    };
-    (entry, Some(output.result))
+    }
 }
 
 /// The prefix of every companion decision in a run's events.

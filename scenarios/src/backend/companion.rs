@@ -68,7 +68,6 @@ impl CompanionLink {
         scenario: &Scenario,
         seed: u64,
         address: &str,
-        plant: &Plant,
     ) -> Result<Option<CompanionLink>, BackendError> {
         let file = &scenario.file;
         let (Some(cfg), Some(camera_cfg)) = (&file.companion, &file.sensors.depth_camera) else {
@@ -78,7 +77,7 @@ impl CompanionLink {
         let camera = Kinect::new(&file.world.scene(), camera_cfg, RendererChoice::Auto, seed)
             .map_err(|e| fail(format!("depth camera: {e}")))?;
         let start = file.vehicle.start_position_m;
-        let setup = crate::runner::companion_setup(cfg, camera_cfg, &file.vehicle.airframe, plant);
+        let setup = crate::runner::companion_setup(cfg, camera_cfg, &file.vehicle.airframe);
         let companion = Companion::new(cfg.clone(), setup, VEHICLE_SYSTEM_ID, [start[0], start[1]])
             .map_err(fail)?;
         let period_ticks = (camera.period_s() * f64::from(PHYSICS_HZ)).round().max(1.0) as u64;

@@ -116,7 +116,7 @@ pub fn serve_firmware(
     let bind = |address: SocketAddr| move |source| BackendError::Bind { address, source };
     let mut world = FirmwareWorld::new(scenario, seed, options.origin, options.duration_s)?;
     if let Some(address) = &options.companion_mavlink {
-        match companion::CompanionLink::new(scenario, seed, address, world.plant())? {
+        match companion::CompanionLink::new(scenario, seed, address)? {
             Some(link) => world.attach_companion(link),
             None => world.event(format!(
                 "--companion-mavlink {address}: the scenario has no [companion] with a depth camera; none runs"

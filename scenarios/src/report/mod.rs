@@ -14,7 +14,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 pub use result::{
-    CheckResult, Event, FirmwareStats, MapReport, RunResult, TouchdownReport, SHIM_AUTOPILOT,
+    CheckResult, Event, ExternalCompanion, FirmwareStats, MapReport, RunResult, TouchdownReport,
+    SHIM_AUTOPILOT,
 };
 
 /// Errors writing a run's outputs; each names the file.

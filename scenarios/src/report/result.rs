@@ -122,6 +122,22 @@ pub struct RunResult {
     /// ground and obstacle cells and areas) and the landing disc chosen on it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub map: Option<MapReport>,
+    /// `suite --companion` only: the external companion that flew the run and how it ended.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external_companion: Option<ExternalCompanion>,
+}
+
+/// The external companion of a `suite --companion` run (`result.json`
+/// `external_companion`); its output is the run folder's `companion.log`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ExternalCompanion {
+    /// The command as run, with the addresses substituted (words joined by spaces).
+    pub command: String,
+    /// How it ended: `exit 0`, `exit 1`, `signal 9`, `killed after the run ended`, or why it
+    /// could not be started.
+    pub exit_status: String,
+    /// Its exit code, when it exited by itself.
+    pub exit_code: Option<i32>,
 }
 
 fn shim_name() -> String {
@@ -208,6 +224,7 @@ impl RunResult {
             autopilot: SHIM_AUTOPILOT.to_string(),
             firmware: None,
             map: None,
+            external_companion: None,
         }
     }
 

@@ -292,7 +292,7 @@ impl Runner {
                 let camera = Kinect::new(&file.world.scene(), camera_cfg, options.renderer, seed)
                     .map_err(|e| RunError::Companion(format!("depth camera: {e}")))?;
                 let start = file.vehicle.start_position_m;
-                let setup = companion_setup(cfg, camera_cfg, &file.vehicle.airframe, sim.plant());
+                let setup = companion_setup(cfg, camera_cfg, &file.vehicle.airframe);
                 let companion =
                     Companion::new(cfg.clone(), setup, VEHICLE_SYSTEM_ID, [start[0], start[1]])
                         .map_err(RunError::Companion)?;
@@ -712,19 +712,20 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunOutput, RunEr
 
 /// What the companion is told about the vehicle it flies: the camera mount, the height of
 /// its centre above its feet and the landing disc derived from its airframe
-/// ([`crate::companion::config::CompanionConfig::landing_disc_radius_m`]).
-pub(crate) fn companion_setup(
+/// ([`crate::companion::config::CompanionConfig::landing_disc_radius_m`]) — all from the
+/// scenario's configuration, so a companion outside the simulator derives the same.
+pub fn companion_setup(
     cfg: &crate::companion::config::CompanionConfig,
     camera_cfg: &sim::kinect::KinectConfig,
     airframe: &sim::plant::AirframeParams,
-    plant: &Plant,
 ) -> VehicleSetup {
     VehicleSetup {
         mount: CameraMount {
             position_m: glam::DVec3::from_array(camera_cfg.mount.position_m),
             body_from_optical: camera_cfg.mount.body_from_optical(),
         },
-        ground_below_vehicle_m: plant.layout().com_height_above_feet_m(),
+        ground_below_vehicle_m: sim::plant::airframe::Layout::new(airframe)
+            .com_height_above_feet_m(),
         landing_disc_radius_m: cfg.landing_disc_radius_m(airframe),
     }
 }
@@ -733,19 +734,31 @@ pub(crate) fn companion_setup(
 /// detector cannot take is counted as ignored).
 pub(crate) fn feed_frame(companion: &mut Companion, frame: &sim::kinect::DepthFrame, now: f64) {
     let k = &frame.intrinsics;
-    let intrinsics = detector::Intrinsics {
-        fx: k.fx,
-        fy: k.fy,
-        cx: k.cx,
-        cy: k.cy,
-    };
-    match detector::DepthFrame::new(
+    feed_depth(
+        companion,
         &frame.depth_mm,
-        frame.width as usize,
-        frame.height as usize,
-        intrinsics,
-    ) {
-        Ok(view) => companion.on_frame(&view, frame.frame_index, frame.capture_time_s, now),
+        [frame.width, frame.height],
+        [k.fx, k.fy, k.cx, k.cy],
+        (frame.frame_index, frame.capture_time_s),
+        now,
+    );
+}
+
+/// Hands a depth image (`depth_mm`, `size` = [width, height] pixels, intrinsics
+/// [fx, fy, cx, cy] pixels) captured as frame `index` at `capture_time_s` to the companion
+/// as the detector's frame; an image the detector cannot take is counted as ignored.
+pub fn feed_depth(
+    companion: &mut Companion,
+    depth_mm: &[u16],
+    size: [u32; 2],
+    intrinsics: [f64; 4],
+    (index, capture_time_s): (u64, f64),
+    now: f64,
+) {
+    let [fx, fy, cx, cy] = intrinsics;
+    let intrinsics = detector::Intrinsics { fx, fy, cx, cy };
+    match detector::DepthFrame::new(depth_mm, size[0] as usize, size[1] as usize, intrinsics) {
+        Ok(view) => companion.on_frame(&view, index, capture_time_s, now),
         Err(_) => companion.on_frame_ignored(),
     }
 }
