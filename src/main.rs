@@ -25,6 +25,9 @@ enum Command {
     Eval(cli::eval::EvalArgs),
     /// Serve a scenario's vehicle to a ground station over MAVLink, paced to the wall clock.
     Serve(cli::serve::ServeArgs),
+    /// Run the built-in landing companion as a separate program against a MAVLink vehicle
+    /// that publishes its depth frames on the camera link.
+    Companion(cli::companion::CompanionArgs),
     /// Measure how fast each part runs on this machine.
     Bench(cli::bench::BenchArgs),
     /// Run every scenario of a folder (× seeds) in parallel and summarise.
@@ -67,6 +70,7 @@ fn main() -> ExitCode {
         Command::Detect(args) => cli::detect::run(args),
         Command::Eval(args) => cli::eval::run(args),
         Command::Serve(args) => cli::serve::run(args),
+        Command::Companion(args) => cli::companion::run(args),
         Command::Bench(args) => cli::bench::run(args),
         Command::Suite(args) => cli::suite::run(args),
         Command::Dataset(args) => cli::dataset::run(args),

@@ -10,6 +10,7 @@
 pub mod backend;
 pub mod camera_link;
 pub mod companion;
+pub mod companion_process;
 pub mod dataset;
 pub mod format;
 pub mod link;

@@ -10,7 +10,7 @@
 //! (comparison with an earlier summary, and the Markdown table of a CI job summary).
 
 pub mod baseline;
-
+pub mod external;
 pub mod junit;
 pub mod summary;
 

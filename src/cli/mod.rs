@@ -5,6 +5,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod companion;
 pub mod dataset;
 pub mod detect;
 pub mod eval;

@@ -45,6 +45,18 @@ pub struct SuiteArgs {
     /// Also write each run's replay for Foxglove, `FILE-seedN/run.mcap`.
     #[arg(long)]
     pub mcap: bool,
+    /// Fly each run with this external companion instead of the built-in one: the world is
+    /// `landsim serve --lockstep` on free ports, and the command's placeholders `{mavlink}`
+    /// (tcpout:127.0.0.1:PORT), `{camera}` (zenoh:tcp/127.0.0.1:PORT), `{endpoint}`,
+    /// `{mavlink_port}`, `{vehicle}`, `{scenario}`, `{seed}` are substituted (see
+    /// docs/COMPANION.md). Its output goes to `FILE-seedN/companion.log`.
+    #[arg(long, value_name = "CMD")]
+    pub companion: Option<String>,
+    /// With --companion: wall seconds the world waits for the companion's registration and
+    /// for each ack, 0.1 to 3600.
+    #[arg(long, value_name = "S", default_value_t = 5.0,
+          value_parser = args::real(super::companion::TIMEOUT_S))]
+    pub companion_timeout: f64,
     #[command(flatten)]
     pub report: ReportArgs,
 }
@@ -239,6 +251,22 @@ pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
     if let Some(s) = shard {
         jobs = suite::shard(jobs, s.index, s.count);
     }
+    let external = match &args.companion {
+        Some(text) => {
+            if args.mcap {
+                return Err(bad_input(
+                    "--mcap is not available with --companion (the replay is recorded by the in-process companion)",
+                ));
+            }
+            let command = suite::external::CompanionCommand::parse(text)
+                .map_err(|e| bad_input(format!("--companion {text:?}: {e}")))?;
+            Some(suite::external::ExternalSetup {
+                command,
+                companion_timeout_s: args.companion_timeout,
+            })
+        }
+        None => None,
+    };
     let prepared = prepare(&args.out, &args.report)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))
@@ -260,7 +288,10 @@ pub fn run(args: &SuiteArgs) -> anyhow::Result<Verdict> {
         jobs.par_iter()
             .map(|job| {
                 let started = std::time::Instant::now();
-                let entry = suite::run_job(job, &args.out, renderer, args.mcap);
+                let entry = match &external {
+                    Some(setup) => suite::external::run_job(job, &args.out, setup),
+                    None => suite::run_job(job, &args.out, renderer, args.mcap),
+                };
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 match &bar {
                     Some(bar) => bar.inc(1),
