@@ -157,6 +157,18 @@ fn message_time_s(msg: &MavMessage) -> Option<f64> {
     Some(f64::from(ms) / 1000.0)
 }
 
+/// Wall time of one wait for a frame before looking at the MAVLink link again.
+const FRAME_SLICE: Duration = Duration::from_millis(100);
+
+/// Feeds the companion what the vehicle has sent, without waiting; `false` once the link
+/// has closed.
+fn drain(vehicle: &mut Vehicle, companion: &mut Companion, clock: &mut f64) -> bool {
+    matches!(
+        read_to_barrier(vehicle, companion, clock, u32::MAX, Instant::now()),
+        Err(_) | Ok(true)
+    )
+}
+
 /// Reads the vehicle's messages into the companion until the `SYSTEM_TIME` barrier at
 /// `barrier_ms` (or later) has arrived; `clock` is the world time of the latest message.
 /// `Ok(false)`: the link closed.
@@ -255,13 +267,30 @@ pub fn run(
     let mut frames = 0u64;
     let mut depth = Vec::new();
     let detail = loop {
-        let h = match camera.next_frame(options.timeout, &mut depth) {
+        // Wait for the frame in slices, reading what the vehicle sends meanwhile: when the
+        // world ends (the vehicle landed and disarmed) its last messages and the closed link
+        // are how the companion learns it.
+        let wait_until = Instant::now() + options.timeout;
+        let next = loop {
+            match camera.next_frame(FRAME_SLICE, &mut depth) {
+                Some(r) => break Some(r),
+                None if Instant::now() >= wait_until => break None,
+                None => {
+                    if !drain(&mut vehicle, &mut companion, &mut clock) {
+                        companion.update(clock);
+                        break None;
+                    }
+                }
+            }
+        };
+        let h = match next {
             Some(Ok(header)) => header,
             None => {
+                drain(&mut vehicle, &mut companion, &mut clock);
+                companion.update(clock);
                 break format!(
-                    "no frame for {:.1} s (the world ended or stalled)",
-                    options.timeout.as_secs_f64()
-                )
+                    "no more frames (the world ended after {clock:.2} s of world time)"
+                );
             }
             Some(Err(e)) => return Err(camera_fail(e.to_string())),
         };
