@@ -98,7 +98,10 @@ fn twice_identical(command: &str, keep: &Path) -> PathBuf {
             // Recorded, not judged: the world ends at the disarm, before the companion
             // hears of it, so a companion may also exit 1 or be stopped after a landing.
             let ext = &r["external_companion"];
-            assert!(ext["exit_status"].as_str().is_some_and(|s| !s.is_empty()), "{run}: {ext}");
+            assert!(
+                ext["exit_status"].as_str().is_some_and(|s| !s.is_empty()),
+                "{run}: {ext}"
+            );
             assert!(out.join(run).join("companion.log").is_file());
             these.push(r["trajectory_sha256"].as_str().unwrap().to_string());
         }
@@ -146,7 +149,7 @@ fn the_built_in_companion_out_of_process_lands_as_in_process() {
 
 /// How far apart the two companions may touch down (docs/COMPANION.md gives the measured
 /// figure and why it is not zero).
-const TOUCHDOWN_TOLERANCE_M: f64 = 0.10;
+const TOUCHDOWN_TOLERANCE_M: f64 = 0.05;
 
 #[test]
 fn the_python_example_lands_twice_alike() {

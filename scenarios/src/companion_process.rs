@@ -288,9 +288,7 @@ pub fn run(
             None => {
                 drain(&mut vehicle, &mut companion, &mut clock);
                 companion.update(clock);
-                break format!(
-                    "no more frames (the world ended after {clock:.2} s of world time)"
-                );
+                break format!("no more frames (the world ended after {clock:.2} s of world time)");
             }
             Some(Err(e)) => return Err(camera_fail(e.to_string())),
         };
