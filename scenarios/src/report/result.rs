@@ -129,6 +129,22 @@ pub struct RunResult {
     /// The ground-truth oracle's answer and the verdict (`[expect] outcome = "oracle"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub oracle: Option<crate::procedural::OracleReport>,
+    /// `suite --companion` only: the external companion that flew the run and how it ended.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external_companion: Option<ExternalCompanion>,
+}
+
+/// The external companion of a `suite --companion` run (`result.json`
+/// `external_companion`); its output is the run folder's `companion.log`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ExternalCompanion {
+    /// The command as run, with the addresses substituted (words joined by spaces).
+    pub command: String,
+    /// How it ended: `exit 0`, `exit 1`, `signal 9`, `killed after the run ended`, or why it
+    /// could not be started.
+    pub exit_status: String,
+    /// Its exit code, when it exited by itself.
+    pub exit_code: Option<i32>,
 }
 
 fn shim_name() -> String {
@@ -217,6 +233,7 @@ impl RunResult {
             map: None,
             world: None,
             oracle: None,
+            external_companion: None,
         }
     }
 
