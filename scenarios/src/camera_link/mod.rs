@@ -465,7 +465,7 @@ impl CameraFeed {
             period_ticks: crate::runner::camera_period_ticks(&kinect),
             server,
             kinect,
-            mount: config.mount.clone(),
+            mount: config.mount,
             info,
             next_info_s: f64::NEG_INFINITY,
             next_seq: 0,

@@ -234,6 +234,7 @@ pub fn judge(
             hover_windows: &[],
             events: &events,
             used_fallback: None,
+            oracle: None,
         },
     );
     for c in checks.iter_mut().filter(|c| c.name == "fallback") {
