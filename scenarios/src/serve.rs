@@ -21,11 +21,10 @@ use crate::format::schema::Outcome;
 use crate::format::Scenario;
 use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
 use crate::link::{VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID};
+use crate::report::outcome::Judgement;
 use crate::report::{Event, RunResult};
-use crate::runner::trajectory::{TrajectorySample, SAMPLE_HZ};
-use crate::runner::{
-    describe_crash, flight_touchdown, touchdown_report, RunError, VehicleSim, PHYSICS_HZ,
-};
+use crate::runner::trajectory::{TrajectorySample, STEPS_PER_SAMPLE};
+use crate::runner::{RunError, VehicleSim, PHYSICS_HZ};
 use autopilot_shim::endpoint::VehicleEndpoint;
 use autopilot_shim::mavlink::streams::GeoOrigin;
 use autopilot_shim::transport::{Address, Incoming, Signing, TransportError, Transports};
@@ -35,9 +34,6 @@ use mavlink::MavHeader;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-
-/// Physics steps per trajectory sample.
-const STEPS_PER_SAMPLE: u64 = (PHYSICS_HZ / SAMPLE_HZ) as u64;
 
 /// Options of `landsim serve`.
 #[derive(Debug, Clone)]
@@ -279,13 +275,10 @@ pub fn serve(
         log.finish()
             .map_err(|source| ServeError::Tlog { path, source })?;
     }
-    let scene = sim.plant().scene().clone();
-    let crash = sim.plant().crash().map(|c| describe_crash(c, &scene));
-    let touchdown =
-        flight_touchdown(sim.plant(), &samples).map(|t| touchdown_report(sim.plant(), t));
-    let (outcome, detail) = if let Some(c) = &crash {
+    let judged = Judgement::of(sim.plant(), &samples);
+    let (outcome, detail) = if let Some(c) = &judged.crash {
         (Outcome::Crashed, c.clone())
-    } else if touchdown.is_some() && !sim.autopilot().armed() {
+    } else if judged.touchdown.is_some() && !sim.autopilot().armed() {
         (
             Outcome::Landed,
             format!("landed and disarmed; {stop_reason}"),
@@ -294,20 +287,17 @@ pub fn serve(
         (Outcome::Completed, stop_reason)
     };
     let result = RunResult {
-        passed: crash.is_none(),
-        touchdown,
-        crash,
         mavlink_packets: session.packets,
-        events: session.events,
         max_wall_lag_s: Some(max_lag_s),
         links: Some(session.transports.stats()),
-        ..RunResult::new(
+        ..judged.result(
             scenario.name.clone(),
             seed,
             (outcome, detail),
             sim.time_s(),
             wall_time_s,
             &samples,
+            session.events,
         )
     };
     Ok(ServeOutput { result, samples })

@@ -52,7 +52,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
     };
     let output = runner::run(&scenario, &options)
         .with_context(|| format!("running {}", args.scenario.display()))?;
-    scenarios::suite::write_artifacts(&out, &scenario.file.world.scene(), &output)
+    scenarios::report::artifacts::write_artifacts(&out, &scenario.file.world.scene(), &output)
         .map_err(|e| anyhow::anyhow!("writing the outputs into {}: {e}", out.display()))?;
     print_summary(&output.result);
     println!("wrote {}", out.join("result.json").display());

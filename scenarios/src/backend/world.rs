@@ -8,19 +8,15 @@
 
 use crate::format::schema::Outcome;
 use crate::format::{Expect, Scenario};
+use crate::report::outcome::{describe_crash, flight_touchdown, Judgement};
 use crate::report::{Event, FirmwareStats, RunResult};
-use crate::runner::trajectory::{TrajectorySample, SAMPLE_HZ};
-use crate::runner::{
-    checks, describe_crash, flight_touchdown, touchdown_report, RunError, World, PHYSICS_HZ,
-};
+use crate::runner::trajectory::{TrajectorySample, STEPS_PER_SAMPLE};
+use crate::runner::{checks, RunError, World, PHYSICS_HZ};
 use crate::serve::ServeOutput;
 use autopilot_shim::mavlink::streams::GeoOrigin;
 use glam::DVec3;
 use sim::plant::Plant;
 use sim::sensors::SensorSample;
-
-/// Physics steps per trajectory sample.
-const STEPS_PER_SAMPLE: u64 = (PHYSICS_HZ / SAMPLE_HZ) as u64;
 
 /// Seconds disarmed on the ground after a flight before the run counts as landed.
 pub const LANDED_DISARMED_S: f64 = 2.0;
@@ -251,13 +247,7 @@ impl FirmwareWorld {
         autopilot: &str,
     ) -> ServeOutput {
         self.record();
-        let plant = self.world.plant();
-        let scene = plant.scene().clone();
-        let crash = plant.crash().map(|c| describe_crash(c, &scene));
-        let touchdown = flight_touchdown(plant, &self.samples).map(|t| touchdown_report(plant, t));
-        let disarm_delay_s = touchdown
-            .as_ref()
-            .and_then(|t| crate::runner::disarm_delay_s(&self.samples, t));
+        let judged = Judgement::of(self.world.plant(), &self.samples);
         let sim_time_s = self.time_s();
         let mut landing_point_m = None;
         let used_fallback = self.companion.as_ref().map(|c| c.companion.used_fallback());
@@ -278,33 +268,32 @@ impl FirmwareWorld {
             &checks::Observed {
                 outcome,
                 sim_time_s,
-                crashed: crash.is_some(),
-                touchdown: touchdown.as_ref(),
-                disarm_delay_s,
+                crashed: judged.crash.is_some(),
+                touchdown: judged.touchdown.as_ref(),
+                disarm_delay_s: judged.disarm_delay_s,
                 samples: &self.samples,
                 hover_windows: &[],
                 events: &texts,
                 used_fallback,
             },
         );
+        let events = std::mem::take(&mut self.events);
         let result = RunResult {
             passed: checks.iter().all(|c| c.passed),
             checks,
-            touchdown,
-            crash,
             landing_point_m,
-            events: self.events,
             autopilot: autopilot.to_string(),
             firmware: Some(self.stats),
             landing_disc_radius_m,
             map,
-            ..RunResult::new(
+            ..judged.result(
                 self.name.clone(),
                 self.seed,
                 (outcome, detail),
                 sim_time_s,
                 wall_time_s,
                 &self.samples,
+                events,
             )
         };
         ServeOutput {

@@ -5,20 +5,12 @@
 
 use super::config::{CompanionConfig, Fallback};
 use super::perception::Assessment;
-use super::telemetry::VehicleTelemetry;
 use crate::link::commands;
+use crate::link::telemetry::VehicleTelemetry;
+use crate::link::tracker::{still_getting_ready, CommandTracker};
+use autopilot_shim::Mode;
 use glam::{DVec2, DVec3};
-use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MavResult};
-
-/// ArduCopter custom modes the companion uses.
-pub mod mode {
-    /// GUIDED.
-    pub const GUIDED: u32 = 4;
-    /// RTL.
-    pub const RTL: u32 = 6;
-    /// LAND.
-    pub const LAND: u32 = 9;
-}
+use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage};
 
 /// Consecutive assessments naming about the same disc.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -159,12 +151,6 @@ const TARGET_PERIOD_S: f64 = 0.1;
 const ARRIVAL_M: f64 = 0.15;
 /// Speed below which the vehicle counts as settled, m/s.
 const SETTLED_MPS: f64 = 0.25;
-/// Wait this long for an acknowledgement, seconds.
-const ACK_TIMEOUT_S: f64 = 3.0;
-/// Retry a command refused while the vehicle is still getting ready for this long, seconds.
-const READY_TIMEOUT_S: f64 = 30.0;
-/// Pause before retrying a command refused while the vehicle gets ready, seconds.
-const RETRY_PAUSE_S: f64 = 1.0;
 /// Streams the companion asks for once it hears the vehicle: (message id, interval µs).
 /// Pose at 50 Hz so every 30 Hz frame is mapped with a fresh estimate.
 const STREAMS: [(u32, f32); 3] = [(30, 20_000.0), (32, 20_000.0), (245, 100_000.0)];
@@ -180,11 +166,11 @@ pub struct Mission {
     search_points: Vec<DVec2>,
     home: Option<DVec3>,
     search_started_s: Option<f64>,
-    pending: Option<(MavCmd, f64)>,
+    /// The command awaiting its acknowledgement, and the retry pause.
+    commands: CommandTracker,
     started_s: Option<f64>,
     last_target_s: f64,
     streams_requested: bool,
-    retry_at_s: f64,
     /// The map's latest best disc (for the end of the search).
     latest_candidate: Option<DVec2>,
     /// The search point the current landing point came from.
@@ -226,11 +212,10 @@ impl Mission {
             search_points: points,
             home: None,
             search_started_s: None,
-            pending: None,
+            commands: CommandTracker::default(),
             started_s: None,
             last_target_s: f64::NEG_INFINITY,
             streams_requested: false,
-            retry_at_s: f64::NEG_INFINITY,
             latest_candidate: None,
             search_index: 0,
             committed: None,
@@ -286,9 +271,15 @@ impl Mission {
         });
     }
 
-    fn send_command(&mut self, msg: MavMessage, command: MavCmd, now: f64) {
-        self.outbox.push(msg);
-        self.pending = Some((command, now));
+    fn send_command(&mut self, msg: MavMessage, now: f64) {
+        self.commands.send(&mut self.outbox, msg, now);
+    }
+
+    fn set_mode(&mut self, mode: Mode, now: f64) {
+        self.send_command(
+            commands::set_mode(self.target_system, mode.custom_mode()),
+            now,
+        );
     }
 
     fn send_target(&mut self, xy: DVec2, altitude: f64, velocity: Option<[f64; 3]>, now: f64) {
@@ -305,19 +296,15 @@ impl Mission {
 
     /// Folds an acknowledgement into the mission (`t` is the telemetry after the message).
     pub fn on_message(&mut self, msg: &MavMessage, t: &VehicleTelemetry, now: f64) {
-        let (Some((command, _)), MavMessage::COMMAND_ACK(ack)) = (self.pending, msg) else {
+        let Some(ack) = self.commands.on_message(msg) else {
             return;
         };
-        if ack.command != command {
-            return;
-        }
-        self.pending = None;
-        if ack.result != MavResult::MAV_RESULT_ACCEPTED {
+        if !ack.accepted() {
             let started = self.started_s.unwrap_or(now);
             let getting_ready = matches!(self.state, State::SetGuided | State::Arm)
-                && now - started < READY_TIMEOUT_S;
+                && still_getting_ready(started, now);
             if getting_ready {
-                self.retry_at_s = now + RETRY_PAUSE_S;
+                self.commands.retry_later(now);
             } else {
                 let state = self.state;
                 self.decide(
@@ -326,7 +313,8 @@ impl Mission {
                     None,
                     State::Failed,
                     format!(
-                        "{command:?} refused ({:?}) in {}",
+                        "{:?} refused ({:?}) in {}",
+                        ack.command,
                         ack.result,
                         state.describe()
                     ),
@@ -379,11 +367,7 @@ impl Mission {
         );
         match self.cfg.fallback {
             Fallback::Rtl => {
-                self.send_command(
-                    commands::set_mode(self.target_system, mode::RTL),
-                    MavCmd::MAV_CMD_DO_SET_MODE,
-                    now,
-                );
+                self.set_mode(Mode::Rtl, now);
                 self.decide(now, frame, None, State::Fallback(Fallback::Rtl), reason);
             }
             Fallback::Hover => {
@@ -394,29 +378,21 @@ impl Mission {
     }
 
     fn command_land(&mut self, now: f64) {
-        self.send_command(
-            commands::set_mode(self.target_system, mode::LAND),
-            MavCmd::MAV_CMD_DO_SET_MODE,
-            now,
-        );
+        self.set_mode(Mode::Land, now);
     }
 
     /// Advances the mission at simulated time `now` with telemetry `t` (every control tick).
     pub fn update(&mut self, t: &VehicleTelemetry, now: f64) {
-        if let Some((command, sent)) = self.pending {
-            if now - sent > ACK_TIMEOUT_S {
-                self.pending = None;
-                self.decide(
-                    now,
-                    None,
-                    None,
-                    State::Failed,
-                    format!("no acknowledgement of {command:?}"),
-                );
-            }
-            return;
+        if let Some(command) = self.commands.timed_out(now) {
+            return self.decide(
+                now,
+                None,
+                None,
+                State::Failed,
+                format!("no acknowledgement of {command:?}"),
+            );
         }
-        if now < self.retry_at_s {
+        if self.commands.busy(now) {
             return;
         }
         let flying = !matches!(
@@ -424,7 +400,7 @@ impl Mission {
             State::Connect | State::SetGuided | State::Arm | State::Done | State::Failed
         );
         let guided_states = self.state.wants_frames() || self.state == State::ReturnHome;
-        if guided_states && t.mode != mode::GUIDED {
+        if guided_states && !t.in_mode(Mode::Guided) {
             // A failsafe or a ground station took over: stop steering, wait for the landing.
             let m = t.mode;
             return self.decide(
@@ -471,23 +447,15 @@ impl Mission {
                 }
             }
             State::SetGuided => {
-                if t.mode == mode::GUIDED {
+                if t.in_mode(Mode::Guided) {
                     self.decide(now, None, None, State::Arm, "GUIDED; arming");
                 } else {
-                    self.send_command(
-                        commands::set_mode(self.target_system, mode::GUIDED),
-                        MavCmd::MAV_CMD_DO_SET_MODE,
-                        now,
-                    );
+                    self.set_mode(Mode::Guided, now);
                 }
             }
             State::Arm => {
                 if t.armed {
-                    self.send_command(
-                        commands::takeoff(self.target_system, search_alt),
-                        MavCmd::MAV_CMD_NAV_TAKEOFF,
-                        now,
-                    );
+                    self.send_command(commands::takeoff(self.target_system, search_alt), now);
                     self.decide(
                         now,
                         None,
@@ -496,11 +464,7 @@ impl Mission {
                         format!("armed; taking off to {search_alt} m"),
                     );
                 } else {
-                    self.send_command(
-                        commands::arm(self.target_system, true),
-                        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-                        now,
-                    );
+                    self.send_command(commands::arm(self.target_system, true), now);
                 }
             }
             State::Takeoff => {

@@ -25,8 +25,10 @@
 pub mod config;
 pub mod mission;
 pub mod perception;
-pub mod telemetry;
+/// What the companion knows of the vehicle (shared with the mission script).
+pub use crate::link::telemetry;
 
+use crate::link::telemetry::VehicleTelemetry;
 use config::CompanionConfig;
 use detector::map::TerrainMap;
 use detector::DepthFrame;
@@ -36,7 +38,6 @@ use mission::Mission;
 pub use mission::{search_points, Decision, State};
 use perception::Perception;
 pub use perception::{CameraMount, VehiclePose};
-use telemetry::VehicleTelemetry;
 
 /// The depth frame and detector mask of a decision, for the artifacts folder.
 #[derive(Debug, Clone, PartialEq)]
@@ -301,5 +302,19 @@ impl Companion {
             depth_mm: frame.data().to_vec(),
             mask: self.perception.mask().to_vec(),
         });
+    }
+}
+
+impl crate::link::Client for Companion {
+    fn on_message(&mut self, msg: &MavMessage, now_s: f64) {
+        Companion::on_message(self, msg, now_s);
+    }
+
+    fn update(&mut self, now_s: f64) {
+        Companion::update(self, now_s);
+    }
+
+    fn take_outbox(&mut self) -> Vec<MavMessage> {
+        Companion::take_outbox(self)
     }
 }

@@ -221,37 +221,39 @@ fn default_auto_timeout() -> f64 {
     600.0
 }
 
-/// Flight modes a scenario may name.
+/// Flight modes a scenario may name, by the snake_case of their ArduCopter name; the mode
+/// each stands for, and its number, are [`autopilot_shim::Mode`]'s.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FlightModeName {
-    /// STABILIZE (custom mode 0).
+    /// STABILIZE.
     Stabilize,
-    /// ALT_HOLD (2).
+    /// ALT_HOLD.
     AltHold,
-    /// GUIDED (4).
+    /// GUIDED.
     Guided,
-    /// LOITER (5).
+    /// LOITER.
     Loiter,
-    /// AUTO (3).
+    /// AUTO.
     Auto,
-    /// RTL (6).
+    /// RTL.
     Rtl,
-    /// LAND (9).
+    /// LAND.
     Land,
 }
 
 impl FlightModeName {
-    /// ArduCopter's custom_mode number for this mode.
-    pub fn custom_mode(self) -> u32 {
+    /// The autopilot's mode of this name (its number is in [`autopilot_shim::Mode`]).
+    pub fn mode(self) -> autopilot_shim::Mode {
+        use autopilot_shim::Mode;
         match self {
-            FlightModeName::Stabilize => 0,
-            FlightModeName::AltHold => 2,
-            FlightModeName::Auto => 3,
-            FlightModeName::Guided => 4,
-            FlightModeName::Loiter => 5,
-            FlightModeName::Rtl => 6,
-            FlightModeName::Land => 9,
+            FlightModeName::Stabilize => Mode::Stabilize,
+            FlightModeName::AltHold => Mode::AltHold,
+            FlightModeName::Auto => Mode::Auto,
+            FlightModeName::Guided => Mode::Guided,
+            FlightModeName::Loiter => Mode::Loiter,
+            FlightModeName::Rtl => Mode::Rtl,
+            FlightModeName::Land => Mode::Land,
         }
     }
 }

@@ -5,9 +5,17 @@
 //! real codec and decoded again on the other side, so every scenario exercises the same
 //! framing, CRC and field packing a UDP or serial link would, and the bytes can be logged to a
 //! `.tlog` on the way.
+//!
+//! Both clients have one shape, [`Client`]: messages from the vehicle in, a tick of their
+//! own logic, messages to the vehicle out. What they know of the vehicle is
+//! [`telemetry::VehicleTelemetry`] (folded from the messages they received, nothing else);
+//! their commands go through one [`tracker::CommandTracker`] each (acknowledgement, retry,
+//! timeout), and flight modes are `autopilot_shim`'s [`autopilot_shim::Mode`] table.
 
 pub mod commands;
+pub mod telemetry;
 pub mod tlog;
+pub mod tracker;
 
 use mavlink::dialects::ardupilotmega::MavMessage;
 use mavlink::{MavHeader, MavlinkVersion};
@@ -24,6 +32,19 @@ pub const GCS_COMPONENT_ID: u8 = 190;
 pub const COMPANION_SYSTEM_ID: u8 = 1;
 /// The component id of the companion (MAV_COMP_ID_ONBOARD_COMPUTER).
 pub const COMPANION_COMPONENT_ID: u8 = 191;
+
+/// A vehicle client: something that talks to the autopilot only in MAVLink (the mission
+/// script, the landing companion). The loop that carries the messages calls, every control
+/// tick, [`Client::update`], then sends [`Client::take_outbox`]; every message the vehicle
+/// sends goes to [`Client::on_message`].
+pub trait Client {
+    /// Folds one message received from the vehicle in, at simulated time `now_s`.
+    fn on_message(&mut self, msg: &MavMessage, now_s: f64);
+    /// Advances the client's own logic at simulated time `now_s`.
+    fn update(&mut self, now_s: f64);
+    /// Takes the messages the client wants sent to the vehicle, oldest first.
+    fn take_outbox(&mut self) -> Vec<MavMessage>;
+}
 
 /// A failure to carry a message across the link.
 #[derive(Debug, thiserror::Error)]

@@ -123,7 +123,7 @@ impl MapPicture {
 /// Writes `picture` to `path` as an RGB PNG (atomically).
 pub fn write_map_png(path: &Path, picture: &MapPicture) -> Result<(), String> {
     let (w, h, img) = picture.render();
-    crate::suite::write_png(
+    super::artifacts::write_png(
         path,
         w as u32,
         h as u32,

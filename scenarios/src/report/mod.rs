@@ -1,9 +1,11 @@
 //! What a run leaves behind: `result.json`, `trajectory.csv` and `flight.png`, each written
 //! atomically so an interrupted run never leaves a file that looks whole.
 
+pub mod artifacts;
 pub mod html;
 pub mod map;
 pub mod mcap;
+pub mod outcome;
 pub mod plot;
 pub mod result;
 pub mod topdown;

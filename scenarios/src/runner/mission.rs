@@ -1,29 +1,16 @@
 //! The mission script: plays a scenario's `[[mission]]` steps against the autopilot the way a
-//! ground-station script would — commands go out as MAVLink messages, progress is judged from
-//! what the vehicle reports (its heartbeat, acknowledgements and position).
+//! ground-station script would — commands go out as MAVLink messages, progress is judged only
+//! from what the vehicle reports over MAVLink at its default stream rates: HEARTBEAT (mode,
+//! arming, 1 Hz), COMMAND_ACK, LOCAL_POSITION_NED (4 Hz) and EXTENDED_SYS_STATE (on the
+//! ground, 1 Hz), folded into [`VehicleTelemetry`]. Altitudes are above the position reported
+//! when arming was accepted.
 
 use crate::format::schema::{FlightModeName, MissionStep};
-use crate::link::commands;
-use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MavResult};
-
-/// What the script knows of the vehicle: the latest reported state.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct VehicleView {
-    /// Simulated time, seconds.
-    pub time_s: f64,
-    /// Motors armed (from HEARTBEAT base_mode).
-    pub armed: bool,
-    /// ArduCopter custom_mode (from HEARTBEAT).
-    pub mode: u32,
-    /// Estimated position, world ENU metres, z = altitude above home.
-    pub position_m: [f64; 3],
-    /// Estimated speed, m/s.
-    pub speed_mps: f64,
-    /// The autopilot reports the vehicle on the ground.
-    pub landed: bool,
-    /// At least one HEARTBEAT has arrived.
-    pub heartbeat_seen: bool,
-}
+use crate::link::telemetry::VehicleTelemetry;
+use crate::link::tracker::{still_getting_ready, CommandTracker};
+use crate::link::{commands, Client};
+use glam::DVec3;
+use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage};
 
 /// Where the script is.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,25 +32,14 @@ pub enum MissionState {
 /// Progress inside one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
-    /// Nothing sent yet.
+    /// Nothing sent yet (or a refused command is to be sent again).
     Start,
-    /// Waiting for the COMMAND_ACK of `command` (or the mode change of SET_MODE).
-    AwaitAck { command: MavCmd, sent_s: f64 },
+    /// Waiting for the acknowledgement of the step's command ([`CommandTracker`]).
+    AwaitAck,
     /// Waiting for the vehicle to reach the step's goal.
     AwaitGoal { since_s: f64 },
-    /// A command was refused while the vehicle was still getting ready: start the step
-    /// again at `until_s`.
-    Backoff { until_s: f64 },
 }
 
-/// How long to wait for an acknowledgement before the step fails.
-const ACK_TIMEOUT_S: f64 = 3.0;
-/// How long the `arm` step keeps retrying while the vehicle is not ready yet (estimator
-/// converging, no position fix, pre-arm checks failing), as a ground-station script waits
-/// for a vehicle to become armable.
-const ARM_READY_TIMEOUT_S: f64 = 30.0;
-/// Pause between retries of a refused command.
-const RETRY_PAUSE_S: f64 = 1.0;
 /// How long an accepted arm command may take to show in the heartbeat (sent at 1 Hz).
 const ARM_TIMEOUT_S: f64 = 3.0;
 
@@ -75,6 +51,13 @@ pub struct MissionScript {
     phase: Phase,
     state: MissionState,
     outbox: Vec<MavMessage>,
+    /// What the vehicle reported.
+    telemetry: VehicleTelemetry,
+    /// The position the vehicle reported when its arming was accepted (altitudes are
+    /// judged above it).
+    home: Option<DVec3>,
+    /// The command awaiting its acknowledgement, and the retry pause.
+    commands: CommandTracker,
     log: Vec<(f64, String)>,
     /// Time intervals [start, end) of hover steps with their target, for hover statistics.
     hover_windows: Vec<HoverWindow>,
@@ -108,6 +91,9 @@ impl MissionScript {
             phase: Phase::Start,
             state,
             outbox: Vec::new(),
+            telemetry: VehicleTelemetry::default(),
+            home: None,
+            commands: CommandTracker::default(),
             log: Vec::new(),
             hover_windows: Vec::new(),
             target_system,
@@ -131,29 +117,31 @@ impl MissionScript {
         std::mem::take(&mut self.log)
     }
 
-    /// Takes the messages the script wants sent to the vehicle.
-    pub fn take_outbox(&mut self) -> Vec<MavMessage> {
-        std::mem::take(&mut self.outbox)
+    /// What the script knows of the vehicle (from the messages it received).
+    pub fn telemetry(&self) -> &VehicleTelemetry {
+        &self.telemetry
     }
 
-    /// Feeds one message received from the vehicle.
-    pub fn on_message(&mut self, msg: &MavMessage, now_s: f64) {
-        if let (Phase::AwaitAck { command, .. }, MavMessage::COMMAND_ACK(ack)) = (self.phase, msg) {
-            if ack.command == command {
-                let started = self.step_started_s.unwrap_or(now_s);
-                let retryable = matches!(self.steps[self.index], MissionStep::Arm { .. })
-                    && now_s - started < ARM_READY_TIMEOUT_S;
-                if ack.result == MavResult::MAV_RESULT_ACCEPTED {
-                    self.phase = Phase::AwaitGoal { since_s: now_s };
-                } else if retryable {
-                    self.arm_sent = false;
-                    self.phase = Phase::Backoff {
-                        until_s: now_s + RETRY_PAUSE_S,
-                    };
-                } else {
-                    self.fail(now_s, format!("{command:?} refused: {:?}", ack.result));
-                }
+    fn on_ack(&mut self, ack: crate::link::tracker::Ack, now_s: f64) {
+        if ack.accepted() {
+            if ack.command == MavCmd::MAV_CMD_COMPONENT_ARM_DISARM {
+                self.home = Some(self.telemetry.position_m);
             }
+            self.phase = Phase::AwaitGoal { since_s: now_s };
+            return;
+        }
+        let started = self.step_started_s.unwrap_or(now_s);
+        let retryable = matches!(self.steps.get(self.index), Some(MissionStep::Arm { .. }))
+            && still_getting_ready(started, now_s);
+        if retryable {
+            self.arm_sent = false;
+            self.phase = Phase::Start;
+            self.commands.retry_later(now_s);
+        } else {
+            self.fail(
+                now_s,
+                format!("{:?} refused: {:?}", ack.command, ack.result),
+            );
         }
     }
 
@@ -183,22 +171,14 @@ impl MissionScript {
         };
     }
 
-    fn command(&mut self, command: MavCmd, params: [f32; 7], now_s: f64) {
-        self.outbox
-            .push(commands::command_long(self.target_system, command, params));
-        self.phase = Phase::AwaitAck {
-            command,
-            sent_s: now_s,
-        };
+    fn command(&mut self, msg: MavMessage, now_s: f64) {
+        self.commands.send(&mut self.outbox, msg, now_s);
+        self.phase = Phase::AwaitAck;
     }
 
     fn set_mode(&mut self, mode: FlightModeName, now_s: f64) {
-        self.outbox
-            .push(commands::set_mode(self.target_system, mode.custom_mode()));
-        self.phase = Phase::AwaitAck {
-            command: MavCmd::MAV_CMD_DO_SET_MODE,
-            sent_s: now_s,
-        };
+        let msg = commands::set_mode(self.target_system, mode.mode().custom_mode());
+        self.command(msg, now_s);
     }
 
     fn goto(&mut self, position_m: [f64; 3]) {
@@ -209,27 +189,36 @@ impl MissionScript {
         ));
     }
 
-    /// Advances the script at simulated time `v.time_s` given the vehicle's reported state.
-    pub fn update(&mut self, v: &VehicleView) {
+    /// The reported position with z as the altitude above home (world ENU metres).
+    fn position(&self) -> [f64; 3] {
+        let p = self.telemetry.position_m - DVec3::Z * self.home.map_or(0.0, |h| h.z);
+        p.to_array()
+    }
+
+    /// Whether the vehicle reports flight mode `mode`.
+    fn in_mode(&self, mode: FlightModeName) -> bool {
+        self.telemetry.in_mode(mode.mode())
+    }
+
+    /// Whether the vehicle reports itself on the ground and disarmed.
+    fn landed_and_disarmed(&self) -> bool {
+        !self.telemetry.armed && self.telemetry.on_ground
+    }
+
+    /// Advances the script at simulated time `now` from what the vehicle reported.
+    fn advance(&mut self, now: f64) {
         let MissionState::Running { .. } = self.state else {
             return;
         };
-        let now = v.time_s;
-        if !v.heartbeat_seen {
+        if !self.telemetry.heartbeat_seen {
             // Nothing is commanded before the vehicle has been heard from.
             return;
         }
         self.step_started_s.get_or_insert(now);
-        if let Phase::Backoff { until_s } = self.phase {
-            if now >= until_s {
-                self.phase = Phase::Start;
-            }
-            return;
+        if let Some(command) = self.commands.timed_out(now) {
+            return self.fail(now, format!("no acknowledgement of {command:?}"));
         }
-        if let Phase::AwaitAck { command, sent_s } = self.phase {
-            if now - sent_s > ACK_TIMEOUT_S {
-                self.fail(now, format!("no acknowledgement of {command:?}"));
-            }
+        if self.commands.busy(now) {
             return;
         }
         let step = self.steps[self.index].clone();
@@ -238,7 +227,7 @@ impl MissionScript {
                 if !self.arm_sent && self.step_started_s == Some(now) {
                     self.log.push((now, format!("arm in {mode:?}")));
                 }
-                if v.mode != mode.custom_mode() {
+                if !self.in_mode(mode) {
                     // Mode first; the arm command follows once the mode is reported.
                     self.set_mode(mode, now);
                 } else {
@@ -246,15 +235,11 @@ impl MissionScript {
                 }
             }
             (MissionStep::Arm { .. }, Phase::AwaitGoal { since_s }) => {
-                if v.armed {
+                if self.telemetry.armed {
                     self.next_step(now);
                 } else if !self.arm_sent {
                     self.arm_sent = true;
-                    self.command(
-                        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-                        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                        now,
-                    );
+                    self.command(commands::arm(self.target_system, true), now);
                 } else if now - since_s > ARM_TIMEOUT_S {
                     // Accepted but the heartbeat never showed the motors armed.
                     self.fail(now, "the vehicle did not report armed".to_string());
@@ -262,11 +247,7 @@ impl MissionScript {
             }
             (MissionStep::Takeoff { altitude_m, .. }, Phase::Start) => {
                 self.log.push((now, format!("take off to {altitude_m} m")));
-                self.command(
-                    MavCmd::MAV_CMD_NAV_TAKEOFF,
-                    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, altitude_m as f32],
-                    now,
-                );
+                self.command(commands::takeoff(self.target_system, altitude_m), now);
             }
             (
                 MissionStep::Takeoff {
@@ -276,7 +257,7 @@ impl MissionScript {
                 Phase::AwaitGoal { since_s },
             ) => {
                 // Done within 5 % (at least 10 cm) of the target, as takeoff scripts wait.
-                if v.position_m[2] >= altitude_m - (0.05 * altitude_m).max(0.1) {
+                if self.position()[2] >= altitude_m - (0.05 * altitude_m).max(0.1) {
                     self.next_step(now);
                 } else if now - since_s > timeout_s {
                     self.fail(now, format!("altitude {altitude_m} m not reached"));
@@ -284,7 +265,7 @@ impl MissionScript {
             }
             (MissionStep::Goto { position_m, .. }, Phase::Start) => {
                 self.log.push((now, format!("go to {position_m:?}")));
-                if v.mode != FlightModeName::Guided.custom_mode() {
+                if !self.in_mode(FlightModeName::Guided) {
                     self.set_mode(FlightModeName::Guided, now);
                 } else {
                     self.phase = Phase::AwaitGoal { since_s: now };
@@ -299,7 +280,7 @@ impl MissionScript {
                 },
                 Phase::AwaitGoal { since_s },
             ) => {
-                let d = distance(v.position_m, position_m);
+                let d = distance(self.position(), position_m);
                 if d <= tolerance_m {
                     self.next_step(now);
                 } else if now - since_s > timeout_s {
@@ -313,7 +294,7 @@ impl MissionScript {
                     start_s: now,
                     end_s: f64::INFINITY,
                 });
-                if v.mode != mode.custom_mode() {
+                if !self.in_mode(mode) {
                     self.set_mode(mode, now);
                 } else {
                     self.phase = Phase::AwaitGoal { since_s: now };
@@ -330,7 +311,7 @@ impl MissionScript {
                 self.set_mode(FlightModeName::Land, now);
             }
             (MissionStep::Land { timeout_s }, Phase::AwaitGoal { since_s }) => {
-                if !v.armed && v.landed {
+                if self.landed_and_disarmed() {
                     self.next_step(now);
                 } else if now - since_s > timeout_s {
                     self.fail(now, "not landed and disarmed in time".to_string());
@@ -341,7 +322,7 @@ impl MissionScript {
                 self.set_mode(FlightModeName::Auto, now);
             }
             (MissionStep::Auto { timeout_s }, Phase::AwaitGoal { since_s }) => {
-                if !v.armed && v.landed {
+                if self.landed_and_disarmed() {
                     self.next_step(now);
                 } else if now - since_s > timeout_s {
                     self.fail(
@@ -358,8 +339,27 @@ impl MissionScript {
                     self.next_step(now);
                 }
             }
-            (_, Phase::AwaitAck { .. } | Phase::Backoff { .. }) => {}
+            (_, Phase::AwaitAck) => {}
         }
+    }
+}
+
+impl Client for MissionScript {
+    fn on_message(&mut self, msg: &MavMessage, now_s: f64) {
+        self.telemetry.update(msg);
+        if let Some(ack) = self.commands.on_message(msg) {
+            if matches!(self.state, MissionState::Running { .. }) {
+                self.on_ack(ack, now_s);
+            }
+        }
+    }
+
+    fn update(&mut self, now_s: f64) {
+        self.advance(now_s);
+    }
+
+    fn take_outbox(&mut self) -> Vec<MavMessage> {
+        std::mem::take(&mut self.outbox)
     }
 }
 

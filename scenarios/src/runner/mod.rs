@@ -21,24 +21,23 @@ use crate::format::Scenario;
 use crate::link::tlog::{sim_time_to_tlog_us, TlogWriter};
 use crate::link::COMPANION_COMPONENT_ID;
 use crate::link::{
-    LinkError, Sender, GCS_COMPONENT_ID, GCS_SYSTEM_ID, VEHICLE_COMPONENT_ID, VEHICLE_SYSTEM_ID,
+    Client, LinkError, Sender, GCS_COMPONENT_ID, GCS_SYSTEM_ID, VEHICLE_COMPONENT_ID,
+    VEHICLE_SYSTEM_ID,
 };
 use crate::report::mcap::{McapError, McapRecorder};
+use crate::report::outcome::{describe_crash, flight_touchdown, Judgement};
 use crate::report::view::FrameView;
-use crate::report::{Event, RunResult, TouchdownReport};
+use crate::report::{Event, RunResult};
 use autopilot_shim::endpoint::VehicleEndpoint;
 use autopilot_shim::Autopilot;
-use mavlink::dialects::ardupilotmega::{MavMessage, MavModeFlag};
-use mission::{MissionScript, MissionState, VehicleView};
+use mavlink::dialects::ardupilotmega::MavMessage;
+use mission::{MissionScript, MissionState};
 use sim::kinect::{Kinect, RendererChoice};
 use sim::plant::Plant;
 use std::path::PathBuf;
-use trajectory::{TrajectorySample, SAMPLE_HZ};
+use trajectory::{TrajectorySample, SAMPLE_HZ, STEPS_PER_SAMPLE};
 
 pub use vehicle::{VehicleSim, World, CONTROL_HZ, PHYSICS_HZ};
-
-/// Physics steps per trajectory sample.
-const STEPS_PER_SAMPLE: u64 = (PHYSICS_HZ / SAMPLE_HZ) as u64;
 
 /// Options of one run.
 #[derive(Debug, Clone)]
@@ -132,7 +131,6 @@ struct Clients {
     mcap: Option<McapRecorder>,
     /// The camera of every decision frame, in order.
     key_views: Vec<FrameView>,
-    view: VehicleView,
     events: Vec<Event>,
 }
 
@@ -173,20 +171,11 @@ impl Clients {
         self.events.push(Event { time_s, text });
     }
 
-    /// One control tick of the clients: update the mission script from what the vehicle
-    /// reports, carry its messages to the autopilot and everything the autopilot says back.
+    /// One control tick of the clients: advance the mission script on what the vehicle
+    /// reported, carry its messages to the autopilot and everything the autopilot says back;
+    /// the same for the companion after it has seen its frame.
     fn control_tick(&mut self, autopilot: &mut Autopilot, now: f64) -> Result<(), RunError> {
-        let status = autopilot.status();
-        self.view.time_s = now;
-        let home_z = status.home.map_or(0.0, |h| h.z);
-        self.view.position_m = [
-            status.position.x,
-            status.position.y,
-            status.position.z - home_z,
-        ];
-        self.view.speed_mps = status.velocity.length();
-        self.view.landed = status.landed_state == autopilot_shim::LandedState::OnGround;
-        self.mission.update(&self.view);
+        self.mission.update(now);
         let stamp = sim_time_to_tlog_us(now);
         let time_us = (now * 1e6).round() as u64;
         for msg in self.mission.take_outbox() {
@@ -215,12 +204,12 @@ impl Clients {
                     }
                 }
             }
-            c.companion.update(now);
+            Client::update(&mut c.companion, now);
         }
         let companion_out = self
             .companion
             .as_mut()
-            .map(|c| c.companion.take_outbox())
+            .map(|c| Client::take_outbox(&mut c.companion))
             .unwrap_or_default();
         for msg in companion_out {
             let Some(c) = self.companion.as_mut() else {
@@ -242,25 +231,15 @@ impl Clients {
 
     fn deliver(&mut self, msg: &MavMessage, stamp: u64, now: f64) -> Result<(), RunError> {
         let (_, decoded) = self.vehicle.transfer(msg, stamp, self.tlog.as_mut())?;
-        match &decoded {
-            MavMessage::HEARTBEAT(hb) => {
-                self.view.armed = hb
-                    .base_mode
-                    .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
-                self.view.mode = hb.custom_mode;
-                self.view.heartbeat_seen = true;
-            }
-            MavMessage::STATUSTEXT(st) => {
-                let text = String::from_utf8_lossy(st.text.as_ref())
-                    .trim_end_matches('\0')
-                    .to_string();
-                self.event(now, format!("autopilot: {text}"));
-            }
-            _ => {}
+        if let MavMessage::STATUSTEXT(st) = &decoded {
+            let text = String::from_utf8_lossy(st.text.as_ref())
+                .trim_end_matches('\0')
+                .to_string();
+            self.event(now, format!("autopilot: {text}"));
         }
         self.mission.on_message(&decoded, now);
         if let Some(c) = self.companion.as_mut() {
-            c.companion.on_message(&decoded, now);
+            Client::on_message(&mut c.companion, &decoded, now);
         }
         Ok(())
     }
@@ -323,7 +302,6 @@ impl Runner {
                 tlog,
                 mcap,
                 key_views: Vec::new(),
-                view: VehicleView::default(),
                 events: Vec::new(),
             },
             samples: Vec::with_capacity(
@@ -486,15 +464,8 @@ impl Runner {
             .ended
             .clone()
             .unwrap_or((Outcome::Timeout, "stopped".to_string()));
-        let scene = self.sim.plant().scene().clone();
-        let touchdown = self
-            .flight_touchdown()
-            .map(|t| touchdown_report(self.sim.plant(), t));
-        let disarm_delay_s = touchdown
-            .as_ref()
-            .and_then(|t| disarm_delay_s(&self.samples, t));
+        let judged = Judgement::of(self.sim.plant(), &self.samples);
         let sim_time_s = self.sim.time_s();
-        let crash = self.sim.plant().crash().map(|c| describe_crash(c, &scene));
         let key_frames = match self.clients.companion.as_ref() {
             Some(c) => {
                 for d in c.companion.decisions() {
@@ -519,9 +490,9 @@ impl Runner {
             &checks::Observed {
                 outcome,
                 sim_time_s,
-                crashed: crash.is_some(),
-                touchdown: touchdown.as_ref(),
-                disarm_delay_s,
+                crashed: judged.crash.is_some(),
+                touchdown: judged.touchdown.as_ref(),
+                disarm_delay_s: judged.disarm_delay_s,
                 samples: &self.samples,
                 hover_windows: self.clients.mission.hover_windows(),
                 events: &event_texts,
@@ -551,7 +522,8 @@ impl Runner {
                     c.companion.map(),
                     chosen.or(disc.map(|d| (d.center_m, report.landing_disc_radius_m))),
                     c.companion.track(),
-                    touchdown
+                    judged
+                        .touchdown
                         .as_ref()
                         .map(|t| [t.position_m[0], t.position_m[1]]),
                 );
@@ -559,12 +531,11 @@ impl Runner {
             }
             None => (None, None),
         };
+        let events = std::mem::take(&mut self.clients.events);
         let result = RunResult {
             map: map_report,
             passed,
             checks,
-            touchdown,
-            crash,
             landing_point_m,
             landing_disc_radius_m: self
                 .clients
@@ -572,14 +543,14 @@ impl Runner {
                 .as_ref()
                 .map(|c| c.companion.landing_disc_radius_m()),
             mavlink_packets: self.clients.gcs.packets_sent() + self.clients.vehicle.packets_sent(),
-            events: std::mem::take(&mut self.clients.events),
-            ..RunResult::new(
+            ..judged.result(
                 self.name.clone(),
                 self.seed,
                 (outcome, detail),
                 sim_time_s,
                 wall_time_s,
                 &self.samples,
+                events,
             )
         };
         if let Some(rec) = self.clients.mcap.take() {
@@ -593,116 +564,6 @@ impl Runner {
             key_views: std::mem::take(&mut self.clients.key_views),
         })
     }
-}
-
-/// The touchdown that ended the flight: the first gear contact after the vehicle was last
-/// more than [`AIRBORNE_HEIGHT_M`] above its start height in `samples` (so a bounce after
-/// touchdown does not replace the touchdown itself).
-pub fn flight_touchdown<'a>(
-    plant: &'a Plant,
-    samples: &[TrajectorySample],
-) -> Option<&'a sim::plant::Touchdown> {
-    let start_z = samples.first().map_or(0.0, |s| s.position_m[2]);
-    let last_airborne = samples
-        .iter()
-        .rev()
-        .find(|s| s.position_m[2] > start_z + AIRBORNE_HEIGHT_M)?
-        .time_s;
-    plant
-        .touchdowns()
-        .iter()
-        .find(|t| t.time_s >= last_airborne)
-}
-
-/// Seconds from `touchdown` to the first disarmed sample at or after it (none if the
-/// vehicle stayed armed).
-pub fn disarm_delay_s(samples: &[TrajectorySample], touchdown: &TouchdownReport) -> Option<f64> {
-    samples
-        .iter()
-        .find(|s| s.time_s >= touchdown.time_s && !s.armed)
-        .map(|s| s.time_s - touchdown.time_s)
-}
-
-/// The report of touchdown `t`: what it touched, by name, whether that is the scene's main
-/// terrain, and its clearance from the exact judge ([`sim::plant::clearance`]).
-pub fn touchdown_report(plant: &Plant, t: &sim::plant::Touchdown) -> TouchdownReport {
-    let clearance = touchdown_clearance(plant, t);
-    TouchdownReport {
-        time_s: t.time_s,
-        position_m: t.position_m,
-        vertical_speed_mps: t.vertical_speed_mps,
-        horizontal_speed_mps: t.horizontal_speed_mps,
-        tilt_deg: t.tilt_deg,
-        on_obstacle: t.on_obstacle,
-        on_terrain: on_terrain(plant.scene(), t),
-        surface: surface_name(plant.scene(), t.object),
-        clearance_m: clearance.map(|c| c.distance_m),
-        clearance_part: clearance.map(|c| c.part.to_string()),
-        clearance_to: clearance.map(|c| c.nearest.name(plant.scene())),
-    }
-}
-
-/// The exact clearance of the vehicle at touchdown `t`: the minimum distance between its
-/// shape (body, arms, propeller discs, gear legs of the plant's airframe) placed at the
-/// touchdown pose and every obstacle and pit of the scene; `None` when the scene has none.
-pub fn touchdown_clearance(
-    plant: &Plant,
-    t: &sim::plant::Touchdown,
-) -> Option<sim::plant::clearance::Clearance> {
-    // The plant was built from this scene, so its shapes build.
-    let judge =
-        sim::plant::clearance::ClearanceJudge::new(plant.scene(), &plant.config().airframe).ok()?;
-    judge.at(glam::DVec3::from_array(t.position_m), t.attitude)
-}
-
-/// Whether touchdown `t` stands on the scene's main terrain: the gear touched the ground
-/// plane, or the top of a pit's wall outside its footprint (which is ground level); not an
-/// obstacle, not a pit's floor.
-pub fn on_terrain(scene: &sim::scene::Scene, t: &sim::plant::Touchdown) -> bool {
-    use sim::scene::object_id;
-    let [x, y, _] = t.contact_point_m;
-    match t.object {
-        object_id::GROUND => true,
-        object_id::DROP_OFF => !scene.pits.iter().any(|p| p.contains(x, y)),
-        _ => false,
-    }
-}
-
-/// Height above the start, metres, above which the vehicle counts as flying.
-pub const AIRBORNE_HEIGHT_M: f64 = 0.3;
-
-/// The report name of what object id `id` is.
-pub fn surface_name(scene: &sim::scene::Scene, id: u16) -> String {
-    use sim::scene::object_id;
-    match id {
-        object_id::GROUND => "ground".to_string(),
-        object_id::DROP_OFF => "drop-off".to_string(),
-        object_id::NONE => "nothing".to_string(),
-        other => match object_id::obstacle_index(other) {
-            Some(i) if i < scene.obstacles.len() => scene.obstacle_name(i),
-            _ => format!("object {other}"),
-        },
-    }
-}
-
-/// A crash in words: what happened, where and against what.
-pub fn describe_crash(crash: &sim::plant::Crash, scene: &sim::scene::Scene) -> String {
-    use sim::plant::CrashReason;
-    let what = match &crash.reason {
-        CrashReason::HardImpact { vertical_speed_mps } => {
-            format!("impact at {vertical_speed_mps:.2} m/s (limit 3 m/s)")
-        }
-        CrashReason::Tilt { tilt_deg } => format!("tilted {tilt_deg:.0}° on contact (limit 60°)"),
-        CrashReason::BodyContact { part } => format!("{part:?} touched"),
-    };
-    format!(
-        "{what} on {} at t={:.2} s, ({:.2}, {:.2}, {:.2}) m",
-        surface_name(scene, crash.object),
-        crash.time_s,
-        crash.position_m[0],
-        crash.position_m[1],
-        crash.position_m[2]
-    )
 }
 
 /// Loads nothing, runs `scenario` to the end with `options`.

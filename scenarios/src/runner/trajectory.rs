@@ -5,6 +5,8 @@ use sha2::{Digest, Sha256};
 
 /// Trajectory samples per simulated second (every 24th physics step at 1200 Hz).
 pub const SAMPLE_HZ: u32 = 50;
+/// Physics steps per trajectory sample (every loop records at [`SAMPLE_HZ`]).
+pub const STEPS_PER_SAMPLE: u64 = (super::PHYSICS_HZ / SAMPLE_HZ) as u64;
 
 /// One row of the trajectory: the true state of the vehicle and what the autopilot was doing.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -16,7 +16,7 @@ fn hovering(xy: DVec2) -> VehicleTelemetry {
     VehicleTelemetry {
         heartbeat_seen: true,
         armed: true,
-        mode: mode::GUIDED,
+        mode: Mode::Guided.custom_mode(),
         position_seen: true,
         position_m: DVec3::new(xy.x, xy.y, 2.0),
         attitude_seen: true,
@@ -59,10 +59,10 @@ fn assessing() -> State {
     }
 }
 
-fn sets_mode(m: &mut Mission, custom_mode: u32) -> bool {
+fn sets_mode(m: &mut Mission, mode: Mode) -> bool {
     m.take_outbox().iter().any(|msg| {
         matches!(msg, MavMessage::COMMAND_LONG(c)
-            if c.command == MavCmd::MAV_CMD_DO_SET_MODE && c.param2 as u32 == custom_mode)
+            if c.command == MavCmd::MAV_CMD_DO_SET_MODE && c.param2 as u32 == mode.custom_mode())
     })
 }
 
@@ -220,7 +220,7 @@ fn an_obstacle_under_the_descent_climbs_back_and_the_blind_height_lands() {
     low.height_above_ground_m = m.cfg.blind_height_m - 0.01;
     m.on_assessment(&low, 1.0);
     assert_eq!(m.state(), State::Land);
-    assert!(sets_mode(&mut m, mode::LAND));
+    assert!(sets_mode(&mut m, Mode::Land));
 }
 
 #[test]
@@ -244,14 +244,14 @@ fn the_end_of_the_search_lands_on_the_map_disc_or_falls_back_when_there_is_none(
     // Over home the fallback lands.
     m.update(&t, late + 1.0);
     assert_eq!(m.state(), State::Fallback(Fallback::LandHome));
-    assert!(sets_mode(&mut m, mode::LAND));
+    assert!(sets_mode(&mut m, Mode::Land));
 }
 
 #[test]
 fn leaving_guided_makes_the_companion_stand_aside() {
     let mut m = mission_in(assessing());
     let mut t = hovering(DVec2::ZERO);
-    t.mode = mode::RTL;
+    t.mode = Mode::Rtl.custom_mode();
     m.update(&t, 1.0);
     assert_eq!(m.state(), State::Land);
     t.armed = false;

@@ -1,5 +1,7 @@
-//! What the companion knows of the vehicle, built only from MAVLink messages it received.
+//! What a client (the mission script, the companion) knows of the vehicle, built only from
+//! the MAVLink messages it received.
 
+use autopilot_shim::Mode;
 use glam::{DQuat, DVec3, EulerRot};
 use mavlink::dialects::ardupilotmega::{MavLandedState, MavMessage, MavModeFlag};
 
@@ -10,7 +12,7 @@ pub struct VehicleTelemetry {
     pub heartbeat_seen: bool,
     /// Motors armed.
     pub armed: bool,
-    /// ArduCopter custom_mode.
+    /// ArduCopter custom_mode as the heartbeat reports it (see [`VehicleTelemetry::flight_mode`]).
     pub mode: u32,
     /// A LOCAL_POSITION_NED has arrived.
     pub position_seen: bool,
@@ -27,6 +29,16 @@ pub struct VehicleTelemetry {
 }
 
 impl VehicleTelemetry {
+    /// Whether the heartbeat reports flight mode `mode`.
+    pub fn in_mode(&self, mode: Mode) -> bool {
+        self.heartbeat_seen && self.mode == mode.custom_mode()
+    }
+
+    /// The reported flight mode, if it is one of [`Mode`]'s.
+    pub fn flight_mode(&self) -> Option<Mode> {
+        Mode::from_custom_mode(self.mode)
+    }
+
     /// Folds one received message into the state.
     pub fn update(&mut self, msg: &MavMessage) {
         match msg {
