@@ -3,7 +3,8 @@
 
 use proptest::prelude::*;
 use scenarios::companion::config::CompanionConfig;
-use scenarios::runner::{on_terrain, touchdown_clearance, RunOptions, Runner};
+use scenarios::report::outcome::{on_terrain, touchdown_clearance};
+use scenarios::runner::{RunOptions, Runner};
 use sim::kinect::RendererChoice;
 use sim::plant::{AirframeParams, Plant, PlantConfig, Touchdown};
 use sim::scene::{object_id, Pit, Scene};

@@ -57,7 +57,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
     };
     let output = runner::run(&scenario, &options)
         .with_context(|| format!("running {}", args.scenario.display()))?;
-    scenarios::suite::write_artifacts(&out, &scenario.file.world.scene(), &output)
+    scenarios::report::artifacts::write_artifacts(&out, &scenario.file.world.scene(), &output)
         .and_then(|()| {
             scenarios::procedural::write_world(&out, &scenario).map_err(|e| e.to_string())
         })

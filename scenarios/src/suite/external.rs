@@ -220,7 +220,7 @@ pub fn judge(
     let disarm_delay_s = result
         .touchdown
         .as_ref()
-        .and_then(|t| crate::runner::disarm_delay_s(samples, t));
+        .and_then(|t| crate::report::outcome::disarm_delay_s(samples, t));
     let events: Vec<String> = result.events.iter().map(|e| e.text.clone()).collect();
     let mut checks = checks::evaluate(
         expect,
