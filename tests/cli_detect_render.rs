@@ -80,6 +80,62 @@ fn detect_a_bare_floor_is_safe_and_exits_0() {
     assert_eq!(info.bit_depth, png::BitDepth::Eight);
 }
 
+/// A floor 1.2 m below a camera looking ahead and 30° down (the view of the thesis's chapter
+/// 3): depth grows toward the top of the image, rows above the horizon see nothing.
+fn forward_floor_frame() -> Vec<u16> {
+    let (w, h, fy, cy) = (640usize, 480usize, 580.0f64, 239.5f64);
+    let (s, c) = 30f64.to_radians().sin_cos();
+    let mut d = vec![0u16; w * h];
+    for v in 0..h {
+        let inv = (s + (v as f64 - cy) * c / fy) / 1200.0;
+        let z = if inv > 0.0 { 1.0 / inv } else { 0.0 };
+        if z > 0.0 && z < 5000.0 {
+            d[v * w..(v + 1) * w].fill(z as u16);
+        }
+    }
+    d
+}
+
+#[test]
+fn detect_runs_every_method_of_the_registry_and_refuses_retired_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let frame = dir.path().join("forward.png");
+    write_depth_png(&frame, 640, 480, &forward_floor_frame());
+    let f = frame.to_str().unwrap();
+    for m in detector::Method::ALL {
+        let info = m.info();
+        let mut args = vec!["detect", f, "--method", info.name, "--json"];
+        if info.needs_calibration {
+            args.extend(["--calibration", f]);
+        }
+        if info.needs_attitude {
+            args.extend(["--roll-deg", "0", "--pitch-deg", "0"]);
+        }
+        let out = landsim(&args);
+        assert!(
+            matches!(out.status.code(), Some(0 | 1)),
+            "{}: {}",
+            info.name,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(json["method"], info.name);
+    }
+    // The forward-view model finds the floor of a forward view.
+    let out = landsim(&["detect", f, "--method", "forward", "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["verdict"], "safe", "{json}");
+    for (old, new) in detector::method::RETIRED {
+        let out = landsim(&["detect", f, "--method", old]);
+        assert_eq!(out.status.code(), Some(2), "{old}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("`{new}`")), "{old}: {err}");
+    }
+    let out = landsim(&["detect", f, "--method", "forward", "--height-m", "1.2"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--height-m"));
+}
+
 #[test]
 fn detect_a_box_is_unsafe_and_exits_1() {
     let dir = tempfile::tempdir().unwrap();

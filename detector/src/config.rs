@@ -1,72 +1,7 @@
 //! Detector parameters, with the defaults chosen where the thesis leaves a choice open.
 
 use crate::curve::GroundCurve;
-use std::fmt;
-use std::str::FromStr;
-
-/// Which algorithm classifies the frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Method {
-    /// Fixed pitch: a reference curve calibrated once on a ground-only frame (thesis 3.1.1).
-    A1,
-    /// Pitch compensated: a curve fitted per frame to the depth envelope (thesis 3.1.2).
-    A2,
-    /// Pitch and roll compensated: row-histogram roll search over ±30°, then A2.
-    A3,
-    /// Landing zone (thesis ch. 4): roll search over ±90°, flip when the envelope rises, A2.
-    Lz,
-    /// Landing zone with roll and pitch from the autopilot: no search.
-    LzAttitude,
-    /// Baseline: V-disparity with a Hough line constrained to the thesis's angle range.
-    VDisparity,
-    /// Baseline: RANSAC plane on back-projected points with a depth-adaptive band.
-    Ransac,
-}
-
-impl Method {
-    /// All methods, in the order of the comparison table.
-    pub const ALL: [Method; 7] = [
-        Method::A1,
-        Method::A2,
-        Method::A3,
-        Method::Lz,
-        Method::LzAttitude,
-        Method::VDisparity,
-        Method::Ransac,
-    ];
-
-    /// The CLI name (`a1`, `a2`, `a3`, `lz`, `lz-attitude`, `vdisp`, `ransac`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::A1 => "a1",
-            Method::A2 => "a2",
-            Method::A3 => "a3",
-            Method::Lz => "lz",
-            Method::LzAttitude => "lz-attitude",
-            Method::VDisparity => "vdisp",
-            Method::Ransac => "ransac",
-        }
-    }
-}
-
-impl fmt::Display for Method {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Method {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Method::ALL
-            .into_iter()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| {
-                format!("unknown method '{s}' (a1, a2, a3, lz, lz-attitude, vdisp, ransac)")
-            })
-    }
-}
+use crate::method::Method;
 
 /// The vehicle's attitude at capture time, ArduPilot convention: roll positive right wing
 /// down, pitch positive nose up (radians). The camera looks straight down from under the

@@ -3,10 +3,12 @@
 
 use crate::a2::CurveStage;
 use crate::classify::{self, Counts};
-use crate::config::{Attitude, DetectorConfig, Method};
+use crate::config::{Attitude, DetectorConfig};
 use crate::exclusion::Exclusions;
+use crate::forward::{ForwardConfig, ForwardDetector};
 use crate::frame::DepthFrame;
 use crate::landing_point::LandingSearch;
+use crate::method::Method;
 use crate::ransac::Ransac;
 use crate::result::DetectionResult;
 use crate::roll::RollScorer;
@@ -49,6 +51,7 @@ pub struct Detector {
     landing: LandingSearch,
     vdisp: VDisparity,
     ransac: Ransac,
+    forward: Box<ForwardDetector>,
 }
 
 enum Model {
@@ -107,6 +110,7 @@ impl Detector {
             landing: LandingSearch::default(),
             vdisp: VDisparity::default(),
             ransac: Ransac::default(),
+            forward: Box::new(ForwardDetector::new(ForwardConfig::default())),
         })
     }
 
@@ -162,7 +166,19 @@ impl Detector {
         self.run(frame, self.config.method)
     }
 
+    /// The forward-view model's state after a `forward` or `forward-level` frame (its line
+    /// and plane).
+    pub fn forward_model(&self) -> &ForwardDetector {
+        &self.forward
+    }
+
     fn run(&mut self, frame: &DepthFrame<'_>, method: Method) -> &DetectionResult {
+        if method.is_forward_model() {
+            let roll = method == Method::Forward;
+            self.forward
+                .detect_into(frame, &self.config, roll, &mut self.result);
+            return &self.result;
+        }
         let (w, h) = (frame.width(), frame.height());
         // lz-attitude with a roll or pitch that is not finite fits nothing and says why.
         let invalid_attitude = method == Method::LzAttitude && !self.attitude.is_finite();
@@ -226,6 +242,8 @@ impl Detector {
                     None => Model::None,
                 }
             }
+            // Handled above.
+            Method::Forward | Method::ForwardLevel => Model::None,
             Method::Ransac => match self.ransac.fit(frame, cfg) {
                 Some((plane, rms)) => {
                     r.plane = Some(plane);

@@ -5,68 +5,27 @@
 //! or unlabelled are not scored; a reading the detector calls unknown (e.g. beyond the
 //! range cap) counts as "not floor".
 
-use crate::config::{DetectorConfig, Method};
+use crate::config::DetectorConfig;
 use crate::curve::GroundCurve;
 use crate::dataset::{DatasetError, LabelledFrame};
 use crate::eval::Confusion;
-use crate::forward::{ForwardConfig, ForwardDetector};
 use crate::frame::{DepthFrame, FrameError};
 use crate::mask::{GROUND, OBSTACLE};
+use crate::method::Method;
 use crate::result::DetectionResult;
 use crate::verdict::Verdict;
 use crate::{ConfigError, Detector};
 use std::path::Path;
 use thiserror::Error;
 
-/// A method as the evaluation runs it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum EvalMethod {
-    /// A1 with the reference curve calibrated on the emptiest labelled frame.
-    A1,
-    /// A2 with the forward-view ground model ([`crate::forward`]).
-    A2,
-    /// A3 with the forward-view ground model ([`crate::forward`]).
-    A3,
-    /// A2 exactly as the thesis describes it (double exponential, exclusion rules).
-    A2Thesis,
-    /// A3 exactly as the thesis describes it.
-    A3Thesis,
-    /// V-disparity baseline.
-    Vdisp,
-    /// RANSAC plane baseline.
-    Ransac,
-}
-
-impl EvalMethod {
-    /// The side-by-side table's methods, in order.
-    pub const ALL: [EvalMethod; 7] = [
-        EvalMethod::A1,
-        EvalMethod::A2,
-        EvalMethod::A3,
-        EvalMethod::A2Thesis,
-        EvalMethod::A3Thesis,
-        EvalMethod::Vdisp,
-        EvalMethod::Ransac,
-    ];
-
-    /// The CLI name.
-    pub fn name(self) -> &'static str {
-        match self {
-            EvalMethod::A1 => "a1",
-            EvalMethod::A2 => "a2",
-            EvalMethod::A3 => "a3",
-            EvalMethod::A2Thesis => "a2-thesis",
-            EvalMethod::A3Thesis => "a3-thesis",
-            EvalMethod::Vdisp => "vdisp",
-            EvalMethod::Ransac => "ransac",
-        }
-    }
-
-    /// Parses a CLI name.
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == s)
-    }
+/// The methods `--method all` runs on `frames`: every method of the registry, except those
+/// needing an attitude when a frame carries none (real recordings do not).
+pub fn methods_for(frames: &[LabelledFrame]) -> Vec<Method> {
+    let attitudes = frames.iter().all(|f| f.vehicle_attitude().is_some());
+    Method::ALL
+        .into_iter()
+        .filter(|m| attitudes || !m.info().needs_attitude)
+        .collect()
 }
 
 /// Why an evaluation could not run.
@@ -86,6 +45,14 @@ pub enum EvalError {
     /// The detector configuration is invalid.
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// The method needs the vehicle's attitude and the frame carries none.
+    #[error("{frame}: method {method} needs the vehicle attitude (capture.vehicle_attitude_rpy_deg in meta.json)")]
+    NoAttitude {
+        /// Frame name.
+        frame: String,
+        /// The method.
+        method: Method,
+    },
     /// An overlay could not be written.
     #[error("{path}: {message}")]
     Write {
@@ -102,7 +69,7 @@ pub struct FrameMetrics {
     /// Frame folder name.
     pub frame: String,
     /// Method.
-    pub method: EvalMethod,
+    pub method: Method,
     /// TP / (TP + FP + FN) over labelled pixels with a reading; `None` without a mask.
     pub floor_iou: Option<f64>,
     /// TP / (TP + FN).
@@ -173,11 +140,46 @@ pub fn calibrate_a1(frames: &[LabelledFrame], max_mm: u16) -> Option<(String, Gr
     Some((best.name.clone(), fit.curve))
 }
 
+/// The detector `method` runs as in an evaluation: `base` with `method`, A1 calibrated with
+/// `a1`. Shared by `landsim eval` and the threshold sweep.
+pub fn detector_for(
+    method: Method,
+    base: &DetectorConfig,
+    a1: Option<GroundCurve>,
+) -> Result<Detector, ConfigError> {
+    let mut cfg = base.clone();
+    cfg.method = method;
+    if method.info().needs_calibration {
+        cfg.calibration = a1;
+    }
+    Detector::new(cfg)
+}
+
+/// Runs the detector on `frame` with the frame's vehicle attitude when the method needs one.
+pub fn detect_frame<'d>(
+    det: &'d mut Detector,
+    frame: &LabelledFrame,
+    view: &DepthFrame<'_>,
+) -> Result<&'d DetectionResult, EvalError> {
+    let method = det.config().method;
+    if method.info().needs_attitude {
+        let a = frame
+            .vehicle_attitude()
+            .ok_or_else(|| EvalError::NoAttitude {
+                frame: frame.name.clone(),
+                method,
+            })?;
+        Ok(det.detect_with_attitude(view, a))
+    } else {
+        Ok(det.detect(view))
+    }
+}
+
 /// Runs the methods on frames; owns every detector.
 #[derive(Debug)]
 pub struct Evaluator {
     config: DetectorConfig,
-    forward: ForwardDetector,
+    detectors: Vec<Detector>,
     a1: Option<GroundCurve>,
 }
 
@@ -191,7 +193,7 @@ impl Evaluator {
         config.threshold.base_mm = threshold_mm;
         Ok(Self {
             config,
-            forward: ForwardDetector::new(ForwardConfig::default()),
+            detectors: Vec::new(),
             a1,
         })
     }
@@ -200,7 +202,7 @@ impl Evaluator {
     pub fn run(
         &mut self,
         frame: &LabelledFrame,
-        method: EvalMethod,
+        method: Method,
     ) -> Result<(DetectionResult, FrameMetrics), EvalError> {
         let view = DepthFrame::new(
             &frame.depth,
@@ -213,24 +215,19 @@ impl Evaluator {
             source,
         })?;
         let start = std::time::Instant::now();
-        let result = match method {
-            EvalMethod::A2 => self.forward.detect(&view, &self.config, false),
-            EvalMethod::A3 => self.forward.detect(&view, &self.config, true),
-            other => {
-                let m = match other {
-                    EvalMethod::A1 => Method::A1,
-                    EvalMethod::A2Thesis => Method::A2,
-                    EvalMethod::A3Thesis => Method::A3,
-                    EvalMethod::Vdisp => Method::VDisparity,
-                    _ => Method::Ransac,
-                };
-                let mut cfg = self.config.clone();
-                cfg.method = m;
-                cfg.calibration = self.a1;
-                let mut det = Detector::new(cfg)?;
-                det.detect(&view).clone()
+        let i = match self
+            .detectors
+            .iter()
+            .position(|d| d.config().method == method)
+        {
+            Some(i) => i,
+            None => {
+                self.detectors
+                    .push(detector_for(method, &self.config, self.a1)?);
+                self.detectors.len() - 1
             }
         };
+        let result = detect_frame(&mut self.detectors[i], frame, &view)?.clone();
         let time_ms = start.elapsed().as_secs_f64() * 1e3;
         let (floor_iou, floor_recall, obstacle_precision) = match frame.label_classes() {
             Some(l) => {
@@ -270,7 +267,7 @@ impl Evaluator {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MethodSummary {
     /// Method.
-    pub method: EvalMethod,
+    pub method: Method,
     /// Mean floor IoU over frames with a mask.
     pub mean_floor_iou: f64,
     /// Lowest floor IoU and its frame.
@@ -288,7 +285,7 @@ pub struct MethodSummary {
 }
 
 /// Summarises the metrics of one method.
-pub fn summarise(method: EvalMethod, rows: &[FrameMetrics]) -> MethodSummary {
+pub fn summarise(method: Method, rows: &[FrameMetrics]) -> MethodSummary {
     let labelled: Vec<&FrameMetrics> = rows
         .iter()
         .filter(|r| r.method == method && r.floor_iou.is_some())

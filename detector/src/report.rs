@@ -1,8 +1,8 @@
 //! The machine-readable summary of one detection (what `landsim detect --json` prints).
 
-use crate::config::Method;
 use crate::curve::GroundCurve;
 use crate::landing_point::LandingPoint;
+use crate::method::Method;
 use crate::result::DetectionResult;
 use crate::verdict::{Reason, Verdict};
 

@@ -1,9 +1,9 @@
 //! What one detection produces.
 
-use crate::config::Method;
 use crate::curve::GroundCurve;
 use crate::exclusion::Exclusions;
 use crate::landing_point::LandingPoint;
+use crate::method::Method;
 use crate::verdict::{Reason, Verdict};
 
 /// The result of [`crate::Detector::detect`]; owned by the detector and overwritten by the

@@ -308,7 +308,7 @@ fn detector_fps(method: detector::Method) -> anyhow::Result<f64> {
     let start = Instant::now();
     for _ in 0..n {
         // Only the attitude-aided method takes the attitude; the others search for it.
-        if method == detector::Method::LzAttitude {
+        if method.info().needs_attitude {
             det.detect_with_attitude(&view, attitude);
         } else {
             det.detect(&view);
@@ -522,7 +522,7 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
         "frames/s",
         Some(60.0),
         true,
-        "640×480 forward room rolled 10°, one thread (`eval --method a3`)",
+        "640×480 forward room rolled 10°, one thread (`--method forward`)",
     ));
     Ok(BenchReport {
         machine: machine(),

@@ -11,8 +11,9 @@ use std::path::{Path, PathBuf};
 pub struct DetectArgs {
     /// 16-bit grayscale depth PNG (millimetres unless --depth-scale says otherwise).
     pub frame: PathBuf,
-    /// a1, a2, a3, lz (down-facing camera, the default), lz-attitude (needs --roll-deg and
-    /// --pitch-deg), vdisp or ransac.
+    /// A method of the registry (detector::method): a1 (needs --calibration), a2, a3 (the
+    /// thesis's A1–A3), lz (down-facing camera, the default), lz-attitude (needs --roll-deg
+    /// and --pitch-deg), vdisp, ransac, forward-level, forward (the forward-view model).
     #[arg(long, default_value = "lz", value_parser = parse_method)]
     pub method: Method,
     /// Base ground threshold T0, mm (T(z) = max(T0, 7 mm/m² · z²)), in (0, 10000].
@@ -57,7 +58,7 @@ pub struct DetectArgs {
 }
 
 fn parse_method(s: &str) -> Result<Method, String> {
-    s.parse()
+    s.parse().map_err(|e: detector::MethodError| e.to_string())
 }
 
 fn load(path: &Path, scale: f64) -> anyhow::Result<io::DepthImage> {
@@ -66,6 +67,23 @@ fn load(path: &Path, scale: f64) -> anyhow::Result<io::DepthImage> {
 
 /// Runs `landsim detect`.
 pub fn run(args: &DetectArgs) -> anyhow::Result<Verdict> {
+    let info = args.method.info();
+    let attitude = match (info.needs_attitude, args.roll_deg, args.pitch_deg) {
+        (true, Some(r), Some(p)) => Some(Attitude::from_degrees(r, p)),
+        (true, _, _) => {
+            return Err(bad_input(format!(
+                "--method {} needs --roll-deg and --pitch-deg",
+                info.name
+            )));
+        }
+        _ => None,
+    };
+    if args.height_m.is_some() && !info.uses_height_prior {
+        return Err(bad_input(format!(
+            "--height-m: method {} uses no height prior",
+            info.name
+        )));
+    }
     let img = load(&args.frame, args.depth_scale)?;
     if let Some(out) = &args.out {
         landsim_files::prepare_output_file(out)?;
@@ -96,15 +114,6 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<Verdict> {
             .map_err(|e| bad_input(format!("{}: calibration failed: {e}", cal.display())))?;
         config.calibration = Some(fit.curve);
     }
-    let attitude = match (args.method, args.roll_deg, args.pitch_deg) {
-        (Method::LzAttitude, Some(r), Some(p)) => Some(Attitude::from_degrees(r, p)),
-        (Method::LzAttitude, _, _) => {
-            return Err(bad_input(
-                "--method lz-attitude needs --roll-deg and --pitch-deg",
-            ));
-        }
-        _ => None,
-    };
     let mut det = Detector::new(config)
         .map_err(|e| bad_input(format!("{e} (give --calibration GROUND.png)")))?;
     det.set_camera_height_m(args.height_m);

@@ -3,7 +3,8 @@
 
 use super::{bad_input, Verdict};
 use detector::dataset::{self, LabelledFrame};
-use detector::realeval::{self, EvalMethod, Evaluator, FrameMetrics, MethodSummary, Targets};
+use detector::realeval::{self, Evaluator, FrameMetrics, MethodSummary, Targets};
+use detector::Method;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `landsim eval`.
@@ -12,9 +13,11 @@ pub struct EvalArgs {
     /// Folder of labelled frames (each a folder with depth.png, meta.json and a floor mask
     /// or an `expect` note).
     pub dir: PathBuf,
-    /// a1 (calibrated on the emptiest frame), a2, a3 (forward-view model), a2-thesis,
-    /// a3-thesis, vdisp, ransac, or all (the side-by-side table).
-    #[arg(long, default_value = "a3")]
+    /// A method of the registry (`landsim detect --help`): forward (the forward-view model,
+    /// the default), forward-level, a1 (calibrated on the emptiest frame), a2, a3 (the
+    /// thesis's), lz, lz-attitude (frames with a vehicle attitude), vdisp, ransac; or all
+    /// (the side-by-side table of every method the frames can feed).
+    #[arg(long, default_value = "forward")]
     pub method: String,
     /// Base ground threshold T0, mm, in (0, 10000].
     #[arg(long, default_value_t = 30.0, value_parser = super::args::real(sim::limits::DEPTH_MM))]
@@ -22,14 +25,15 @@ pub struct EvalArgs {
     /// Where to write eval.json and the overlays (default: no files).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Exit 1 unless A3 meets the targets (`--min-mean-iou`, `--min-frame-iou`) and no
-    /// negative frame gets a forbidden verdict.
+    /// Exit 1 unless the forward-view model (`forward`) meets the targets (`--min-mean-iou`,
+    /// `--min-frame-iou`) and no negative frame gets a forbidden verdict.
     #[arg(long)]
     pub check: bool,
-    /// The mean floor IoU `--check` requires of A3 (the goal is 0.6).
+    /// The mean floor IoU `--check` requires of `forward` (the goal is 0.6).
     #[arg(long, default_value_t = 0.6, value_parser = super::args::real(super::args::FRACTION))]
     pub min_mean_iou: f64,
-    /// The per-frame floor IoU `--check` requires of A3 on every frame (the goal is 0.3).
+    /// The per-frame floor IoU `--check` requires of `forward` on every frame (the goal is
+    /// 0.3).
     #[arg(long, default_value_t = 0.3, value_parser = super::args::real(super::args::FRACTION))]
     pub min_frame_iou: f64,
 }
@@ -57,28 +61,41 @@ fn load(dir: &Path) -> anyhow::Result<Vec<LabelledFrame>> {
         .collect()
 }
 
+/// The method `--check` judges.
+const CHECKED: Method = Method::Forward;
+
 /// Runs `landsim eval`.
 pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
-    let methods: Vec<EvalMethod> = if args.method == "all" {
-        EvalMethod::ALL.to_vec()
+    let one: Option<Method> = if args.method == "all" {
+        None
     } else {
-        vec![EvalMethod::parse(&args.method).ok_or_else(|| {
-            bad_input(format!(
-                "unknown method '{}' (a1, a2, a3, a2-thesis, a3-thesis, vdisp, ransac, all)",
-                args.method
-            ))
-        })?]
+        let m: Method = args
+            .method
+            .parse()
+            .map_err(|e| bad_input(format!("--method: {e} (or all)")))?;
+        if matches!(m, Method::A2 | Method::A3) {
+            eprintln!(
+                "note: {m} is the thesis's {} (it was a2-thesis / a3-thesis); the forward-view model \
+                 is forward (roll search) and forward-level",
+                m.name().to_uppercase()
+            );
+        }
+        Some(m)
     };
     if let Some(out) = &args.out {
         landsim_files::prepare_output_dir(out)?;
     }
     let frames = load(&args.dir)?;
+    let methods = match one {
+        Some(m) => vec![m],
+        None => realeval::methods_for(&frames),
+    };
     let cal = realeval::calibrate_a1(&frames, 5000);
     let mut ev = Evaluator::new(args.threshold, cal.as_ref().map(|c| c.1))
         .map_err(|e| bad_input(e.to_string()))?;
     let mut rows = Vec::new();
     println!(
-        "{:<20} {:<10} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6} {:>6} {:>8} {:>8}",
+        "{:<20} {:<13} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6} {:>6} {:>8} {:>8}",
         "frame",
         "method",
         "IoU",
@@ -92,8 +109,8 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
         "ms"
     );
     for m in &methods {
-        if *m == EvalMethod::A1 && cal.is_none() {
-            println!("a1: skipped (no labelled frame to calibrate on)");
+        if m.info().needs_calibration && cal.is_none() {
+            println!("{m}: skipped (no labelled frame to calibrate on)");
             continue;
         }
         for f in &frames {
@@ -105,7 +122,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
                 None => "",
             };
             println!(
-                "{:<20} {:<10} {:>6} {:>7} {:>7} {:>6.3} {:>8} {:>6.1} {:>6} {:>8} {:>8.1}{note}",
+                "{:<20} {:<13} {:>6} {:>7} {:>7} {:>6.3} {:>8} {:>6.1} {:>6} {:>8} {:>8.1}{note}",
                 met.frame,
                 m.name(),
                 fmt_opt(met.floor_iou, 3),
@@ -136,12 +153,12 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
         .filter(|s| rows.iter().any(|r| r.method == s.method))
         .collect();
     println!(
-        "\n{:<10} {:>9} {:>8} {:<20} {:>8} {:>8} {:>9}",
+        "\n{:<13} {:>9} {:>8} {:<20} {:>8} {:>8} {:>9}",
         "method", "mean IoU", "min IoU", "worst frame", "recall", "obs.pr", "negatives"
     );
     for s in &summaries {
         println!(
-            "{:<10} {:>9.3} {:>8.3} {:<20} {:>8.3} {:>8.3} {:>6}/{}",
+            "{:<13} {:>9.3} {:>8.3} {:<20} {:>8.3} {:>8.3} {:>6}/{}",
             s.method.name(),
             s.mean_floor_iou,
             s.min_floor_iou,
@@ -158,9 +175,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
     };
     let mut failures = Vec::new();
     if args.check {
-        match summaries.iter().find(|s| s.method == EvalMethod::A3) {
+        match summaries.iter().find(|s| s.method == CHECKED) {
             Some(s) => failures = targets.misses(s),
-            None => failures.push("--check judges a3: run with --method a3 or all".into()),
+            None => failures.push(format!(
+                "--check judges {CHECKED}: run with --method {CHECKED} or all"
+            )),
         }
     }
     if let Some(out) = &args.out {
@@ -180,7 +199,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<Verdict> {
     if args.check {
         if failures.is_empty() {
             println!(
-                "check: a3 meets mean IoU >= {}, every frame >= {}, negatives not safe",
+                "check: {CHECKED} meets mean IoU >= {}, every frame >= {}, negatives not safe",
                 targets.mean_floor_iou, targets.min_floor_iou
             );
         } else {

@@ -17,8 +17,8 @@ use std::time::Instant;
 pub struct SweepArgs {
     /// A labelled dataset folder (what `landsim dataset` writes, or `../shared/realdata`).
     pub dataset: Option<PathBuf>,
-    /// Methods, comma-separated: a1, a2, a3, lz, lz-attitude, vdisp, ransac (as `landsim
-    /// detect` runs them) and a2-forward, a3-forward (the forward-view model of `landsim eval`).
+    /// Methods, comma-separated, names of the registry (`landsim detect --help`): a1, a2, a3,
+    /// lz, lz-attitude, vdisp, ransac, forward-level, forward.
     #[arg(long, default_value = "a1,a2,a3,lz,vdisp,ransac")]
     pub methods: String,
     /// Base thresholds T0 to sweep, mm: FROM:TO:STEP.

@@ -190,4 +190,11 @@ impl LabelledFrame {
             None => 0,
         }
     }
+
+    /// The vehicle's attitude at the shutter from the capture record (roll right side down,
+    /// pitch nose up, as `lz-attitude` takes it), if the frame carries one.
+    pub fn vehicle_attitude(&self) -> Option<crate::Attitude> {
+        let a = self.meta.capture.as_ref()?.vehicle_attitude_rpy_deg?;
+        Some(crate::Attitude::from_degrees(a[0], a[1]))
+    }
 }

@@ -181,20 +181,41 @@ impl ForwardDetector {
         }
     }
 
-    /// Runs A2 (`roll` false) or A3 (`roll` true) with the forward-view model on `frame`,
-    /// using `cfg` for thresholds and verdict limits.
+    /// Runs the forward-view model on `frame` without (`roll` false, method
+    /// `forward-level`) or with its roll search (`roll` true, method `forward`), using `cfg`
+    /// for thresholds and verdict limits.
     pub fn detect(
         &mut self,
         frame: &DepthFrame<'_>,
         cfg: &DetectorConfig,
         roll: bool,
     ) -> DetectionResult {
+        let mut r = DetectionResult::empty(Method::Forward);
+        self.detect_into(frame, cfg, roll, &mut r);
+        r
+    }
+
+    /// [`ForwardDetector::detect`] into `r`, reusing its mask buffer.
+    pub fn detect_into(
+        &mut self,
+        frame: &DepthFrame<'_>,
+        cfg: &DetectorConfig,
+        roll: bool,
+        r: &mut DetectionResult,
+    ) {
         let (w, h) = (frame.width(), frame.height());
         let k = *frame.intrinsics();
-        let mut r = DetectionResult::empty(if roll { Method::A3 } else { Method::A2 });
+        let mut mask = std::mem::take(&mut r.mask);
+        *r = DetectionResult::empty(if roll {
+            Method::Forward
+        } else {
+            Method::ForwardLevel
+        });
+        mask.clear();
+        mask.resize(w * h, crate::mask::UNKNOWN);
+        r.mask = mask;
         r.width = w;
         r.height = h;
-        r.mask.resize(w * h, crate::mask::UNKNOWN);
         self.line = None;
         self.plane = None;
 
@@ -328,8 +349,7 @@ impl ForwardDetector {
             r.obstacles = self.components.count;
             r.largest_obstacle_m2 = self.components.largest_m2;
         }
-        (r.verdict, r.reason) = judge(&r, cfg, counts.valid, classified);
-        r
+        (r.verdict, r.reason) = judge(r, cfg, counts.valid, classified);
     }
 
     /// The best line at roll `deg` (degrees) with its score and rows, if one scores above

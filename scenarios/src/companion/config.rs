@@ -32,7 +32,9 @@ pub enum Fallback {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CompanionConfig {
-    /// Detector method: `lz-attitude` (default), `lz`, `a2`, `a3`, `vdisp`, `ransac`.
+    /// Detector method, a name of [`detector::Method`]'s registry that runs on a down-facing
+    /// camera without a calibration frame: `lz-attitude` (default), `lz`, `ransac`, `a2`,
+    /// `a3`.
     pub method: String,
     /// Ground threshold T₀ override, millimetres (detector default when absent).
     pub threshold_mm: Option<f64>,
@@ -105,9 +107,7 @@ impl CompanionConfig {
                 .check_all(values)
                 .map_err(|message| format!("{name}: {message}"))
         };
-        self.method
-            .parse::<detector::Method>()
-            .map_err(|e| format!("method: {e}"))?;
+        companion_method(&self.method).map_err(|e| format!("method: {e}"))?;
         if let Some(t) = self.threshold_mm {
             check("threshold_mm", &limits::DEPTH_MM, &[t])?;
         }
@@ -169,4 +169,33 @@ impl CompanionConfig {
     pub fn landing_disc_radius_m(&self, airframe: &sim::plant::AirframeParams) -> f64 {
         airframe.tip_reach_m() + self.touchdown_margin_m
     }
+}
+
+/// The detector method `name` if the companion can run it: its camera looks down and it has
+/// no ground-only frame to calibrate on, so a method whose ground model excludes a down view
+/// (V-disparity, the forward-view model) or one needing a calibration (A1) is refused,
+/// naming the ones it can run.
+pub fn companion_method(name: &str) -> Result<detector::Method, String> {
+    let m: detector::Method = name.parse().map_err(|e| format!("{e}"))?;
+    let usable = |m: detector::Method| {
+        let i = m.info();
+        i.models_down_view && !i.needs_calibration
+    };
+    if usable(m) {
+        return Ok(m);
+    }
+    let ok: Vec<&str> = detector::Method::ALL
+        .into_iter()
+        .filter(|&m| usable(m))
+        .map(detector::Method::name)
+        .collect();
+    Err(format!(
+        "`{name}` cannot run on the companion's down-facing camera ({}; usable: {})",
+        if m.info().needs_calibration {
+            "it needs a calibration frame"
+        } else {
+            "its ground model excludes a down view"
+        },
+        ok.join(", ")
+    ))
 }

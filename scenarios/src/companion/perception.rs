@@ -8,7 +8,7 @@
 
 use super::config::CompanionConfig;
 use detector::map::{CameraPose, Disc, MapConfig, TerrainMap};
-use detector::{Attitude, DepthFrame, Detector, DetectorConfig, Method};
+use detector::{Attitude, DepthFrame, Detector, DetectorConfig};
 use glam::{DQuat, DVec2, DVec3, EulerRot};
 
 /// Where the depth camera sits on the vehicle.
@@ -84,7 +84,7 @@ impl Perception {
         disc_radius_m: f64,
         ground_below_vehicle_m: f64,
     ) -> Result<Perception, String> {
-        let method: Method = cfg.method.parse()?;
+        let method = super::config::companion_method(&cfg.method)?;
         let mut det_cfg = DetectorConfig::with_method(method);
         if let Some(t) = cfg.threshold_mm {
             det_cfg.threshold.base_mm = t;
@@ -173,7 +173,7 @@ impl Perception {
         let attitude = Attitude::from_degrees(roll.to_degrees(), -pitch_flu.to_degrees());
         self.detector
             .set_camera_height_m(self.ground_z_m.map(|g| cam_pos.z - g));
-        let result = if self.detector.config().method == Method::LzAttitude {
+        let result = if self.detector.config().method.info().needs_attitude {
             self.detector.detect_with_attitude(frame, attitude)
         } else {
             self.detector.detect(frame)

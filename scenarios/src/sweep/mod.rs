@@ -18,7 +18,7 @@ pub mod range;
 pub mod roc;
 
 pub use landing::{landing_sweep, LandingSweep, Param};
-pub use method::{parse_methods, SweepMethod};
+pub use method::parse_methods;
 pub use range::parse_range;
 pub use roc::{sweep, SweepConfig, SweepError, SweepReport};
 

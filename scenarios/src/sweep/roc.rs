@@ -11,11 +11,9 @@
 //! runs the thresholds in order, and the results are collected in pair order, so the
 //! report does not depend on the number of threads.
 
-use super::method::SweepMethod;
 use detector::dataset::LabelledFrame;
 use detector::eval::{self, Confusion, RocPoint};
-use detector::forward::{ForwardConfig, ForwardDetector};
-use detector::{realeval, Attitude, DepthFrame, Detector, DetectorConfig, GroundCurve, Method};
+use detector::{realeval, DepthFrame, DetectorConfig, GroundCurve, Method};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -56,7 +54,7 @@ pub enum SweepError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepConfig {
     /// The methods, in report order.
-    pub methods: Vec<SweepMethod>,
+    pub methods: Vec<Method>,
     /// The base thresholds T₀, mm, ascending.
     pub thresholds_mm: Vec<f64>,
     /// The depth growth k of T(z), mm/m² (the detector's default is 7).
@@ -146,45 +144,8 @@ struct PairResult {
     verdict: Vec<String>,
 }
 
-enum Runner {
-    Detector(Box<Detector>),
-    Forward(Box<ForwardDetector>, DetectorConfig, bool),
-}
-
-fn runner_for(
-    method: SweepMethod,
-    base: &DetectorConfig,
-    a1: Option<GroundCurve>,
-) -> Result<Runner, SweepError> {
-    match method {
-        SweepMethod::Detector(m) => {
-            let mut cfg = base.clone();
-            cfg.method = m;
-            if m == Method::A1 {
-                cfg.calibration = a1;
-            }
-            Detector::new(cfg)
-                .map(|d| Runner::Detector(Box::new(d)))
-                .map_err(|e| SweepError::Config {
-                    method: method.name().to_string(),
-                    message: e.to_string(),
-                })
-        }
-        SweepMethod::Forward { roll } => Ok(Runner::Forward(
-            Box::new(ForwardDetector::new(ForwardConfig::default())),
-            base.clone(),
-            roll,
-        )),
-    }
-}
-
-fn attitude_of(frame: &LabelledFrame) -> Option<Attitude> {
-    let a = frame.meta.capture.as_ref()?.vehicle_attitude_rpy_deg?;
-    Some(Attitude::from_degrees(a[0], a[1]))
-}
-
 fn run_pair(
-    method: SweepMethod,
+    method: Method,
     frame: &LabelledFrame,
     labels: &[u8],
     config: &SweepConfig,
@@ -201,13 +162,10 @@ fn run_pair(
         name: frame.name.clone(),
         message: e.to_string(),
     })?;
-    let attitude = match method {
-        SweepMethod::Detector(Method::LzAttitude) => {
-            Some(attitude_of(frame).ok_or_else(|| SweepError::NoAttitude(frame.name.clone()))?)
-        }
-        _ => None,
-    };
-    let mut runner = runner_for(method, base, a1)?;
+    let mut det = realeval::detector_for(method, base, a1).map_err(|e| SweepError::Config {
+        method: method.name().to_string(),
+        message: e.to_string(),
+    })?;
     let n = config.thresholds_mm.len();
     let mut out = PairResult {
         confusion: Vec::with_capacity(n),
@@ -215,29 +173,11 @@ fn run_pair(
         verdict: Vec::with_capacity(n),
     };
     for &t in &config.thresholds_mm {
-        let (mask, rms, verdict) = match &mut runner {
-            Runner::Detector(d) => {
-                d.set_threshold_mm(t);
-                let r = match attitude {
-                    Some(a) => d.detect_with_attitude(&view, a),
-                    None => d.detect(&view),
-                };
-                (
-                    Confusion::from_masks(&r.mask, labels),
-                    r.fit_rms_mm,
-                    r.verdict,
-                )
-            }
-            Runner::Forward(f, cfg, roll) => {
-                cfg.threshold.base_mm = t;
-                let r = f.detect(&view, cfg, *roll);
-                (
-                    Confusion::from_masks(&r.mask, labels),
-                    r.fit_rms_mm,
-                    r.verdict,
-                )
-            }
-        };
+        det.set_threshold_mm(t);
+        let r = realeval::detect_frame(&mut det, frame, &view)
+            .map_err(|_| SweepError::NoAttitude(frame.name.clone()))?;
+        let mask = Confusion::from_masks(&r.mask, labels);
+        let (rms, verdict) = (r.fit_rms_mm, r.verdict);
         out.confusion.push(mask);
         out.rms.push(rms);
         out.verdict.push(format!("{verdict:?}").to_lowercase());
@@ -283,7 +223,7 @@ fn best_index(points: &[RocPoint]) -> usize {
 }
 
 fn summarise(
-    method: SweepMethod,
+    method: Method,
     config: &SweepConfig,
     names: &[&str],
     pairs: &[PairResult],
@@ -386,17 +326,17 @@ pub fn sweep(
     }
     let mut base = DetectorConfig::default();
     base.threshold.growth_mm_per_m2 = config.growth_mm_per_m2;
-    let wants_a1 = config.methods.contains(&SweepMethod::Detector(Method::A1));
+    let wants_a1 = config.methods.iter().any(|m| m.info().needs_calibration);
     let a1 = if wants_a1 {
         Some(realeval::calibrate_a1(frames, base.max_depth_mm).ok_or(SweepError::NoCalibration)?)
     } else {
         None
     };
-    if config
-        .methods
-        .contains(&SweepMethod::Detector(Method::LzAttitude))
-    {
-        if let Some((f, _)) = labelled.iter().find(|(f, _)| attitude_of(f).is_none()) {
+    if config.methods.iter().any(|m| m.info().needs_attitude) {
+        if let Some((f, _)) = labelled
+            .iter()
+            .find(|(f, _)| f.vehicle_attitude().is_none())
+        {
             return Err(SweepError::NoAttitude(f.name.clone()));
         }
     }
