@@ -1,6 +1,7 @@
 //! 16-bit depth PNG input (with a depth scale) and 8-bit mask / 16-bit depth PNG output.
 
-use landsim_files::{AtomicFile, Limit};
+use landsim_files::png::{self as png_out, PngKind};
+use landsim_files::Limit;
 use std::io::{BufReader, Cursor};
 use std::path::Path;
 use thiserror::Error;
@@ -165,28 +166,9 @@ pub fn decode_depth_png(bytes: &[u8], units_per_m: f64) -> Result<DepthImage, Io
     })
 }
 
-fn write_png(
-    path: &Path,
-    w: usize,
-    h: usize,
-    color: png::ColorType,
-    depth: png::BitDepth,
-    bytes: &[u8],
-) -> Result<(), IoError> {
-    let mut file = AtomicFile::create(path)?;
-    {
-        let mut enc = png::Encoder::new(&mut file, w as u32, h as u32);
-        enc.set_color(color);
-        enc.set_depth(depth);
-        let mut wr = enc
-            .write_header()
-            .map_err(|e| IoError::Encode(e.to_string()))?;
-        wr.write_image_data(bytes)
-            .map_err(|e| IoError::Encode(e.to_string()))?;
-        wr.finish().map_err(|e| IoError::Encode(e.to_string()))?;
-    }
-    file.commit()?;
-    Ok(())
+/// A side length as PNG takes it (a side beyond `u32` is refused by the size check).
+fn dim(side: usize) -> u32 {
+    u32::try_from(side).unwrap_or(u32::MAX)
 }
 
 /// Writes an 8-bit grayscale mask PNG (written to a temporary name, then renamed).
@@ -196,14 +178,14 @@ pub fn write_mask_png(
     height: usize,
     mask: &[u8],
 ) -> Result<(), IoError> {
-    write_png(
+    let mask = mask.get(..width * height).unwrap_or(mask);
+    Ok(png_out::write_png(
         path,
-        width,
-        height,
-        png::ColorType::Grayscale,
-        png::BitDepth::Eight,
-        &mask[..width * height],
-    )
+        dim(width),
+        dim(height),
+        PngKind::Gray8,
+        mask,
+    )?)
 }
 
 /// Writes a 16-bit grayscale depth PNG in millimetres (temporary name, then renamed).
@@ -213,18 +195,13 @@ pub fn write_depth_png(
     height: usize,
     depth: &[u16],
 ) -> Result<(), IoError> {
-    let bytes: Vec<u8> = depth[..width * height]
-        .iter()
-        .flat_map(|d| d.to_be_bytes())
-        .collect();
-    write_png(
+    let depth = depth.get(..width * height).unwrap_or(depth);
+    Ok(png_out::write_depth_png(
         path,
-        width,
-        height,
-        png::ColorType::Grayscale,
-        png::BitDepth::Sixteen,
-        &bytes,
-    )
+        dim(width),
+        dim(height),
+        depth,
+    )?)
 }
 
 /// Reads an 8-bit grayscale PNG (labels, masks): a regular file of at most

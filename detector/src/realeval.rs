@@ -408,21 +408,15 @@ pub fn write_rgb_png(
     height: usize,
     rgb: &[u8],
 ) -> Result<(), EvalError> {
-    let err = |m: String| EvalError::Write {
-        path: path.display().to_string(),
-        message: m,
-    };
-    let write_err = |e: landsim_files::WriteError| err(format!("cannot {}: {}", e.action, e.cause));
-    let mut file = landsim_files::AtomicFile::create(path).map_err(write_err)?;
-    {
-        let mut enc = png::Encoder::new(&mut file, width as u32, height as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().map_err(|e| err(e.to_string()))?;
-        w.write_image_data(&rgb[..width * height * 3])
-            .map_err(|e| err(e.to_string()))?;
-        w.finish().map_err(|e| err(e.to_string()))?;
-    }
-    file.commit().map_err(write_err)?;
-    Ok(())
+    let (w, h) = (
+        u32::try_from(width).unwrap_or(u32::MAX),
+        u32::try_from(height).unwrap_or(u32::MAX),
+    );
+    let rgb = rgb.get(..width * height * 3).unwrap_or(rgb);
+    landsim_files::png::write_png(path, w, h, landsim_files::png::PngKind::Rgb8, rgb).map_err(|e| {
+        EvalError::Write {
+            path: path.display().to_string(),
+            message: format!("cannot {}: {}", e.action, e.cause),
+        }
+    })
 }

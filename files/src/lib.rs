@@ -9,6 +9,8 @@
 //!   whole or not at all. They are written under a temporary name in the target's folder and
 //!   renamed last; on any error, or if the writer is dropped before it commits, the temporary
 //!   file is removed.
+//! - [`png`]: the PNG writer (16-bit depth, 8-bit masks, RGB pictures), through
+//!   [`write_atomic`].
 //! - [`prepare_output_dir`] / [`prepare_output_file`]: check that an output location can be
 //!   written (create the folder, create and remove a probe file) before any work is done.
 //!
@@ -22,13 +24,14 @@
 //! assert_eq!(read_text_limited(&path, NOTES).unwrap(), "hello");
 //! ```
 
+pub mod png;
 mod read;
 mod write;
 
 pub use read::{read_limited, read_text_limited, FileKind, Limit, ReadError};
 pub use write::{
-    prepare_output_dir, prepare_output_file, temp_path_for, temp_path_keeping_extension,
-    write_atomic, write_atomic_with, AtomicFile, TempPath, WriteError,
+    prepare_output_dir, prepare_output_file, temp_path_for, write_atomic, write_atomic_with,
+    AtomicFile, TempPath, WriteError,
 };
 
 /// One kibibyte (1024 bytes).

@@ -43,27 +43,6 @@ pub fn temp_path_for(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{}.tmp", file_name(path)))
 }
 
-/// Like [`temp_path_for`] but keeping the extension last, `.NAME.tmp.EXT`, for writers that
-/// choose the format from the file name (a plotting backend writing `.png`).
-///
-/// ```
-/// use std::path::Path;
-/// assert_eq!(
-///     landsim_files::temp_path_keeping_extension(Path::new("out/flight.png")),
-///     Path::new("out/.flight.tmp.png")
-/// );
-/// ```
-pub fn temp_path_keeping_extension(path: &Path) -> PathBuf {
-    match (path.file_stem(), path.extension()) {
-        (Some(stem), Some(ext)) => path.with_file_name(format!(
-            ".{}.tmp.{}",
-            stem.to_string_lossy(),
-            ext.to_string_lossy()
-        )),
-        _ => temp_path_for(path),
-    }
-}
-
 fn file_name(path: &Path) -> String {
     path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -78,8 +57,8 @@ fn file_name(path: &Path) -> String {
 /// use landsim_files::TempPath;
 /// let dir = tempfile::tempdir().unwrap();
 /// let target = dir.path().join("plot.png");
-/// let temp = TempPath::new(landsim_files::temp_path_keeping_extension(&target));
-/// std::fs::write(temp.path(), b"drawn by a library that wants a path").unwrap();
+/// let temp = TempPath::new(landsim_files::temp_path_for(&target));
+/// std::fs::write(temp.path(), b"written by a library that wants a path").unwrap();
 /// temp.persist(&target).unwrap();
 /// assert!(target.exists());
 /// ```

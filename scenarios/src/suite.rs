@@ -17,6 +17,7 @@ use crate::companion::KeyFrame;
 use crate::format;
 use crate::report::{self, CheckResult, RunResult};
 use crate::runner::{self, RunOptions};
+use landsim_files::png::PngKind;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -602,14 +603,12 @@ fn write_key_frame(
     disc: Option<(&report::view::FrameView, ([f64; 3], f64))>,
 ) -> Result<(), String> {
     let stem = format!("frame{:05}_{}", kf.frame_index, kf.label);
-    let depth_bytes: Vec<u8> = kf.depth_mm.iter().flat_map(|d| d.to_be_bytes()).collect();
     write_png(
         &dir.join(format!("{stem}_depth.png")),
         kf.width,
         kf.height,
-        png::ColorType::Grayscale,
-        png::BitDepth::Sixteen,
-        &depth_bytes,
+        PngKind::Gray16,
+        &landsim_files::png::gray16_bytes(&kf.depth_mm),
     )?;
     let (pw, ph) = preview_size(kf.width, kf.height);
     let mut preview = preview_rgb(kf);
@@ -620,8 +619,7 @@ fn write_key_frame(
         &dir.join(format!("{stem}_preview.png")),
         pw,
         ph,
-        png::ColorType::Rgb,
-        png::BitDepth::Eight,
+        PngKind::Rgb8,
         &preview,
     )?;
     let mask: Vec<u8> = kf.mask.iter().map(|&m| floor_polarity(m)).collect();
@@ -629,8 +627,7 @@ fn write_key_frame(
         &dir.join(format!("{stem}_mask.png")),
         kf.width,
         kf.height,
-        png::ColorType::Grayscale,
-        png::BitDepth::Eight,
+        PngKind::Gray8,
         &mask,
     )
 }
@@ -639,21 +636,10 @@ pub(crate) fn write_png(
     path: &Path,
     w: u32,
     h: u32,
-    colour: png::ColorType,
-    depth: png::BitDepth,
+    kind: PngKind,
     data: &[u8],
 ) -> Result<(), String> {
-    landsim_files::write_atomic_with(path, |out| {
-        let mut enc = png::Encoder::new(out, w, h);
-        enc.set_color(colour);
-        enc.set_depth(depth);
-        let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-        writer
-            .write_image_data(data)
-            .map_err(std::io::Error::other)?;
-        writer.finish().map_err(std::io::Error::other)
-    })
-    .map_err(|e| format!("{}: {e}", path.display()))
+    landsim_files::png::write_png(path, w, h, kind, data).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

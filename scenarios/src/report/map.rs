@@ -127,8 +127,7 @@ pub fn write_map_png(path: &Path, picture: &MapPicture) -> Result<(), String> {
         path,
         w as u32,
         h as u32,
-        png::ColorType::Rgb,
-        png::BitDepth::Eight,
+        landsim_files::png::PngKind::Rgb8,
         &img,
     )
 }

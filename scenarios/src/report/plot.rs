@@ -1,7 +1,7 @@
 //! The flight plot: horizontal position and altitude against time, as a PNG.
 
 use crate::runner::trajectory::TrajectorySample;
-use landsim_files::{temp_path_keeping_extension, TempPath};
+use landsim_files::png::{write_png, PngKind};
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -137,11 +137,11 @@ pub fn write_flight_plot(
     marks: &[Mark],
 ) -> Result<(), PlotError> {
     ensure_font();
-    // Removed on every early return below (declared before the backend, so dropped after it).
-    let temp = TempPath::new(temp_path_keeping_extension(path));
     let t_end = samples.last().map_or(1.0, |s| s.time_s.max(1.0));
+    let (w, h) = (1000u32, 700u32);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
     {
-        let root = BitMapBackend::new(temp.path(), (1000, 700)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
         let root = root
             .titled(title, (FONT, 22))
@@ -239,5 +239,5 @@ pub fn write_flight_plot(
             .map_err(|e| draw_err(path, e))?;
         root.present().map_err(|e| draw_err(path, e))?;
     }
-    Ok(temp.persist(path)?)
+    Ok(write_png(path, w, h, PngKind::Rgb8, &rgb)?)
 }

@@ -3,7 +3,7 @@
 
 use super::plot::{ensure_font, PlotError, FONT};
 use crate::runner::trajectory::TrajectorySample;
-use landsim_files::{temp_path_keeping_extension, TempPath};
+use landsim_files::png::{write_png, PngKind};
 use plotters::prelude::*;
 use sim::scene::{rotation_from_rpy_deg, Scene, Shape};
 use std::path::Path;
@@ -131,11 +131,10 @@ pub fn write_topdown(
     }
     let half = 0.5 * (x1 - x0).max(y1 - y0) + 0.5;
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-    // Removed on every early return below (declared before the backend, so dropped after it).
-    let temp = TempPath::new(temp_path_keeping_extension(path));
+    let (w, h) = (800u32, (800.0 * (1.0 + LEGEND_BAND)) as u32);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
     {
-        let height = (800.0 * (1.0 + LEGEND_BAND)) as u32;
-        let root = BitMapBackend::new(temp.path(), (800, height)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let mut chart = ChartBuilder::on(&root)
             .margin(15)
@@ -252,7 +251,7 @@ pub fn write_topdown(
             .map_err(|e| err(&e))?;
         root.present().map_err(|e| err(&e))?;
     }
-    Ok(temp.persist(path)?)
+    Ok(write_png(path, w, h, PngKind::Rgb8, &rgb)?)
 }
 
 fn pts_track(samples: &[TrajectorySample]) -> Vec<(f64, f64)> {

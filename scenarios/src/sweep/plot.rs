@@ -6,7 +6,7 @@
 use super::landing::LandingSweep;
 use super::roc::{MethodSweep, SweepReport};
 use crate::report::plot::{ensure_font, PlotError, FONT};
-use landsim_files::{temp_path_keeping_extension, TempPath};
+use landsim_files::png::{write_png, PngKind};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -280,10 +280,10 @@ fn render(
     draw: impl FnOnce(&Area<'_>) -> Result<(), PlotError>,
 ) -> Result<(), PlotError> {
     ensure_font();
-    // Removed on every early return below (declared before the backend, so dropped after it).
-    let temp = TempPath::new(temp_path_keeping_extension(path));
+    let (w, h) = size;
+    let mut rgb = vec![0u8; (w as usize) * (h as usize) * 3];
     {
-        let root = BitMapBackend::new(temp.path(), size).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
         let root = root
             .titled(title, (FONT, 20))
@@ -291,7 +291,7 @@ fn render(
         draw(&root)?;
         root.present().map_err(|e| draw_err(path, e))?;
     }
-    Ok(temp.persist(path)?)
+    Ok(write_png(path, w, h, PngKind::Rgb8, &rgb)?)
 }
 
 fn indexed(report: &SweepReport) -> Vec<(usize, &MethodSweep)> {

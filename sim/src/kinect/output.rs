@@ -6,6 +6,8 @@
 
 use std::path::Path;
 
+use landsim_files::png::{encode_png, gray16_bytes, PngKind};
+
 use serde::Serialize;
 
 use super::camera::Intrinsics;
@@ -27,38 +29,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), KinectError> {
         .map_err(|e| io_err(path, format!("cannot {}: {}", e.action, e.cause)))
 }
 
-fn encode_png(
-    width: u32,
-    height: u32,
-    color: png::ColorType,
-    depth: png::BitDepth,
-    data: &[u8],
-) -> Result<Vec<u8>, png::EncodingError> {
-    let mut buf = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut buf, width, height);
-        enc.set_color(color);
-        enc.set_depth(depth);
-        let mut w = enc.write_header()?;
-        w.write_image_data(data)?;
-        w.finish()?;
-    }
-    Ok(buf)
-}
-
 /// 16-bit greyscale PNG of the depth in millimetres (big-endian samples, as PNG requires).
-pub fn depth_png(frame: &DepthFrame) -> Result<Vec<u8>, png::EncodingError> {
-    let data: Vec<u8> = frame
-        .depth_mm
-        .iter()
-        .flat_map(|d| d.to_be_bytes())
-        .collect();
+pub fn depth_png(frame: &DepthFrame) -> std::io::Result<Vec<u8>> {
     encode_png(
         frame.width,
         frame.height,
-        png::ColorType::Grayscale,
-        png::BitDepth::Sixteen,
-        &data,
+        PngKind::Gray16,
+        &gray16_bytes(&frame.depth_mm),
     )
 }
 
@@ -84,7 +61,7 @@ fn ramp(t: f64) -> [u8; 3] {
 }
 
 /// Colourised 8-bit RGB preview: 0.5 m red … 5 m blue, black = no reading.
-pub fn preview_png(frame: &DepthFrame) -> Result<Vec<u8>, png::EncodingError> {
+pub fn preview_png(frame: &DepthFrame) -> std::io::Result<Vec<u8>> {
     let data: Vec<u8> = frame
         .depth_mm
         .iter()
@@ -96,13 +73,7 @@ pub fn preview_png(frame: &DepthFrame) -> Result<Vec<u8>, png::EncodingError> {
             }
         })
         .collect();
-    encode_png(
-        frame.width,
-        frame.height,
-        png::ColorType::Rgb,
-        png::BitDepth::Eight,
-        &data,
-    )
+    encode_png(frame.width, frame.height, PngKind::Rgb8, &data)
 }
 
 /// Label class of one pixel: 0 ground, 1 obstacle or drop-off, 2 no reading.
@@ -117,20 +88,14 @@ pub fn label_class(depth_mm: u16, id: u16) -> u8 {
 }
 
 /// 8-bit greyscale label PNG (values 0, 1, 2; see [`label_class`]).
-pub fn label_png(frame: &DepthFrame, labels: &[u16]) -> Result<Vec<u8>, png::EncodingError> {
+pub fn label_png(frame: &DepthFrame, labels: &[u16]) -> std::io::Result<Vec<u8>> {
     let data: Vec<u8> = frame
         .depth_mm
         .iter()
         .enumerate()
         .map(|(i, &d)| label_class(d, labels.get(i).copied().unwrap_or(object_id::NONE)))
         .collect();
-    encode_png(
-        frame.width,
-        frame.height,
-        png::ColorType::Grayscale,
-        png::BitDepth::Eight,
-        &data,
-    )
+    encode_png(frame.width, frame.height, PngKind::Gray8, &data)
 }
 
 /// The JSON sidecar's content.
