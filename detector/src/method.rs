@@ -319,7 +319,10 @@ mod tests {
         fn any_name_parses_to_its_entry_or_a_named_error(s in "[a-z0-9-]{0,16}") {
             match s.parse::<Method>() {
                 Ok(m) => proptest::prop_assert_eq!(m.name(), s.as_str()),
-                Err(e) => proptest::prop_assert!(e.to_string().contains(&format!("`{s}`"))),
+                Err(e) => {
+                    let named = e.to_string().contains(&format!("`{s}`"));
+                    proptest::prop_assert!(named);
+                }
             }
         }
     }
