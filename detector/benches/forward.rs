@@ -16,7 +16,7 @@ fn forward(c: &mut Criterion) {
         let Ok(view) = DepthFrame::new(&f.depth, 640, 480, f.intrinsics) else {
             return;
         };
-        for (label, roll) in [("a2", false), ("a3", true)] {
+        for (label, roll) in [("forward-level", false), ("forward", true)] {
             let mut det = ForwardDetector::new(ForwardConfig::default());
             g.bench_function(format!("{label} room roll {roll_deg}°"), |b| {
                 b.iter(|| black_box(det.detect(black_box(&view), &cfg, roll).verdict))
