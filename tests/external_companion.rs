@@ -82,7 +82,7 @@ fn show(o: &Output) -> String {
 const RUNS: [&str; 2] = ["desk_edge-seed1", "ground_only-seed1"];
 
 /// Flies the folder twice with `command`; asserts every run passed, its companion's exit
-/// status recorded, and identical hashes; returns the first suite's output folder.
+/// exit 0 (it heard the disarm), and identical hashes; returns the first suite's output folder.
 fn twice_identical(command: &str, keep: &Path) -> PathBuf {
     let dir = scenarios();
     let mut hashes = Vec::new();
@@ -95,13 +95,10 @@ fn twice_identical(command: &str, keep: &Path) -> PathBuf {
             let r = result(&out, run);
             assert_eq!(r["passed"], true, "{run}: {r:#}");
             assert_eq!(r["outcome"], "landed", "{run}: {r:#}");
-            // Recorded, not judged: the world ends at the disarm, before the companion
-            // hears of it, so a companion may also exit 1 or be stopped after a landing.
+            // The world's last word is the disarmed HEARTBEAT: both companions hear it and
+            // end their mission done.
             let ext = &r["external_companion"];
-            assert!(
-                ext["exit_status"].as_str().is_some_and(|s| !s.is_empty()),
-                "{run}: {ext}"
-            );
+            assert_eq!(ext["exit_status"], "exit 0", "{run}: {ext}");
             assert!(out.join(run).join("companion.log").is_file());
             these.push(r["trajectory_sha256"].as_str().unwrap().to_string());
         }

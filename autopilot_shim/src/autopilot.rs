@@ -274,6 +274,12 @@ impl Autopilot {
         self.mode
     }
 
+    /// The HEARTBEAT that describes the vehicle now (mode, armed, failsafe), as the 1 Hz
+    /// stream sends it: for a session's last word before it closes its links.
+    pub fn current_heartbeat(&self) -> MavMessage {
+        link::heartbeat::heartbeat(self.mode, self.armed, !self.fs.active().is_empty())
+    }
+
     /// Armed.
     pub fn armed(&self) -> bool {
         self.armed
@@ -691,8 +697,7 @@ impl Autopilot {
             .is_none_or(|t| self.now_us.saturating_sub(t) >= 1_000_000);
         if due {
             self.last_heartbeat_us = Some(self.now_us);
-            let hb =
-                link::heartbeat::heartbeat(self.mode, self.armed, !self.fs.active().is_empty());
+            let hb = self.current_heartbeat();
             self.outgoing.push(hb);
         }
     }

@@ -75,30 +75,57 @@ class Vehicle:
         self.mode = None
         self.alt_m = 0.0
         self.heard = False
+        self.barrier_ms = -1
 
     def read_to(self, barrier_ms, timeout_s):
         """Reads MAVLink until the SYSTEM_TIME barrier of `barrier_ms` (world time)."""
         deadline = time.monotonic() + timeout_s
-        while True:
+        while self.barrier_ms < barrier_ms:
             m = self.master.recv_msg()
             if m is None:
                 if time.monotonic() > deadline:
                     raise TimeoutError(f"no SYSTEM_TIME barrier for {barrier_ms} ms")
                 time.sleep(0.0002)
                 continue
-            t = m.get_type()
-            if t == "HEARTBEAT" and m.get_srcSystem() == 1 and m.get_srcComponent() == 1:
-                self.heard = True
-                self.armed = bool(m.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-                self.mode = m.custom_mode
-            elif t == "GLOBAL_POSITION_INT":
-                self.alt_m = m.relative_alt / 1000.0
-            elif t == "SYSTEM_TIME" and m.time_boot_ms >= barrier_ms:
-                return
+            self.note(m)
+
+    def read_waiting(self):
+        """Reads what has arrived, without waiting (the world's last word when it ends is the
+        disarmed HEARTBEAT; then the link closes, which reads as nothing more)."""
+        try:
+            while (m := self.master.recv_msg()) is not None:
+                self.note(m)
+        except (OSError, EOFError):
+            pass
+
+    def note(self, m):
+        """Takes in one message (a SYSTEM_TIME barrier read early is not waited for again)."""
+        t = m.get_type()
+        if t == "HEARTBEAT" and m.get_srcSystem() == 1 and m.get_srcComponent() == 1:
+            self.heard = True
+            self.armed = bool(m.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            self.mode = m.custom_mode
+        elif t == "GLOBAL_POSITION_INT":
+            self.alt_m = m.relative_alt / 1000.0
+        elif t == "SYSTEM_TIME":
+            self.barrier_ms = max(self.barrier_ms, m.time_boot_ms)
 
     def command(self, cmd, *params):
         p = list(params) + [0.0] * (7 - len(params))
         self.master.mav.command_long_send(1, 1, cmd, 0, *p)
+
+
+def next_frame(cam, vehicle, timeout_s):
+    """The next frame, or None after `timeout_s` of wall time or once the vehicle has said it
+    is disarmed; between short waits, what the vehicle has sent is read."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        frame = cam.next(timeout=min(0.1, max(0.0, deadline - time.monotonic())))
+        if frame is not None or time.monotonic() >= deadline:
+            return frame
+        vehicle.read_waiting()
+        if vehicle.heard and not vehicle.armed and vehicle.mode == LAND:
+            return None
 
 
 def main():
@@ -120,8 +147,11 @@ def main():
         vehicle = Vehicle(master)
         state, since, last_sent, clear = "guided", 0.0, -1e9, 0
         while True:
-            frame = cam.next(timeout=args.timeout)
+            frame = next_frame(cam, vehicle, args.timeout)
             if frame is None:
+                if state == "land" and not vehicle.armed:
+                    print("landed and disarmed (the world has ended)")
+                    return 0
                 print(f"no frame for {args.timeout} s; state {state}", file=sys.stderr)
                 return 1
             vehicle.read_to(int(frame.delivery_time_s * 1000), args.timeout)

@@ -101,6 +101,9 @@ struct Vehicle {
     sequence: u8,
     sent: u64,
     telemetry: VehicleTelemetry,
+    /// The latest `SYSTEM_TIME` barrier read (world ms): a barrier read while waiting for
+    /// its frame is not waited for again.
+    barrier_ms: Option<u32>,
 }
 
 impl Vehicle {
@@ -119,6 +122,7 @@ impl Vehicle {
                         sequence: 0,
                         sent: 0,
                         telemetry: VehicleTelemetry::default(),
+                        barrier_ms: None,
                     })
                 }
                 Err(e) if Instant::now() >= deadline => {
@@ -181,6 +185,9 @@ fn read_to_barrier(
 ) -> Result<bool, String> {
     let mut idle = 0u32;
     loop {
+        if vehicle.barrier_ms.is_some_and(|b| b >= barrier_ms) {
+            return Ok(true);
+        }
         match vehicle.conn.try_recv() {
             Ok((header, msg)) => {
                 idle = 0;
@@ -193,8 +200,8 @@ fn read_to_barrier(
                     vehicle.telemetry.update(&msg);
                 }
                 companion.on_message(&msg, *clock);
-                if matches!(&msg, MavMessage::SYSTEM_TIME(s) if s.time_boot_ms >= barrier_ms) {
-                    return Ok(true);
+                if let MavMessage::SYSTEM_TIME(s) = &msg {
+                    vehicle.barrier_ms = vehicle.barrier_ms.max(Some(s.time_boot_ms));
                 }
             }
             Err(mavlink::error::MessageReadError::Io(e))

@@ -494,6 +494,11 @@ pub fn serve(
                 && crate::report::outcome::flight_touchdown(sim.plant(), &samples).is_some()
             {
                 stop_reason = "landed and disarmed".into();
+                // The last word on every link: the disarmed HEARTBEAT, so a companion hears
+                // of the disarm before the links close (the 1 Hz stream may be a second off).
+                let now = sim.time_s();
+                let last = sim.autopilot().current_heartbeat();
+                session.send(&last, sim_time_to_tlog_us(now), now)?;
                 break;
             }
             was_armed = armed;
