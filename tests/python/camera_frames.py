@@ -46,9 +46,14 @@ def main():
                 fail(f"captured at {frame.capture_time_s} s, delivered at {frame.delivery_time_s} s")
             if abs(frame.depth_unit_m - 0.001) > 1e-9:
                 fail(f"depth unit {frame.depth_unit_m}")
+        # camera_info comes once per second of world time: a subscriber that joined between
+        # two has none yet after a few frames, so keep reading frames (bounded) until it comes.
+        info_deadline = time.time() + 10
+        while cam.camera_info is None and time.time() < info_deadline:
+            cam.next(timeout=0.2)
         info = cam.camera_info
         if info is None:
-            fail("no camera_info")
+            fail("no camera_info within 10 s")
         if (info["width"], info["height"]) != (args.width, args.height):
             fail(f"camera_info {info['width']}x{info['height']}")
         if tuple(info[k] for k in ("fx", "fy", "cx", "cy")) != frame.intrinsics:
