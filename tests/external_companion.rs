@@ -95,8 +95,8 @@ fn twice_identical(command: &str, keep: &Path) -> PathBuf {
             let r = result(&out, run);
             assert_eq!(r["passed"], true, "{run}: {r:#}");
             assert_eq!(r["outcome"], "landed", "{run}: {r:#}");
-            // The world's last word is the disarmed HEARTBEAT: both companions hear it and
-            // end their mission done.
+            // The world's last words are the disarmed HEARTBEAT and the landed state: both
+            // companions hear them and end their mission done.
             let ext = &r["external_companion"];
             assert_eq!(ext["exit_status"], "exit 0", "{run}: {ext}");
             assert!(out.join(run).join("companion.log").is_file());
@@ -146,7 +146,7 @@ fn the_built_in_companion_out_of_process_lands_as_in_process() {
 
 /// How far apart the two companions may touch down (docs/COMPANION.md gives the measured
 /// figure and why it is not zero).
-const TOUCHDOWN_TOLERANCE_M: f64 = 0.05;
+const TOUCHDOWN_TOLERANCE_M: f64 = 0.01;
 
 #[test]
 fn the_python_example_lands_twice_alike() {

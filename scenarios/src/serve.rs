@@ -494,11 +494,18 @@ pub fn serve(
                 && crate::report::outcome::flight_touchdown(sim.plant(), &samples).is_some()
             {
                 stop_reason = "landed and disarmed".into();
-                // The last word on every link: the disarmed HEARTBEAT, so a companion hears
-                // of the disarm before the links close (the 1 Hz stream may be a second off).
+                // The last words on every link: the disarmed HEARTBEAT and the landed state,
+                // so a companion hears of the landing before the links close (their streams
+                // may be a second off).
                 let now = sim.time_s();
-                let last = sim.autopilot().current_heartbeat();
-                session.send(&last, sim_time_to_tlog_us(now), now)?;
+                let ap = sim.autopilot();
+                let last = [
+                    ap.current_heartbeat(),
+                    autopilot_shim::mavlink::streams::extended_sys_state(&ap.status()),
+                ];
+                for msg in &last {
+                    session.send(msg, sim_time_to_tlog_us(now), now)?;
+                }
                 break;
             }
             was_armed = armed;
