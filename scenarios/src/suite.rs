@@ -291,22 +291,28 @@ fn failed_entry(name: String, id: &RunId<'_>, seed: Option<u64>, why: String) ->
     }
 }
 
+/// A job's scenario, or the failed entry (run folder named after the file) that says why it
+/// does not load.
+pub(crate) fn load_job(job: &Job) -> Result<format::Scenario, Box<Entry>> {
+    format::load(&job.scenario).map_err(|e| {
+        let name = stem(&job.scenario);
+        let id = RunId {
+            file: &name,
+            seed_index: job.seed_index,
+            dir: PathBuf::from(&name),
+        };
+        tracing::warn!(scenario = %job.scenario.display(), "{e}");
+        Box::new(failed_entry(name.clone(), &id, None, e.to_string()))
+    })
+}
+
 /// Runs one job and writes its artifacts under `out` (with `mcap`, also the replay
 /// `run.mcap`, see [`crate::report::mcap`]). Never panics: a load error, a run error or a
 /// panic inside the run becomes a failed entry with the reason.
 pub fn run_job(job: &Job, out: &Path, renderer: sim::kinect::RendererChoice, mcap: bool) -> Entry {
-    let name = stem(&job.scenario);
-    let scenario = match format::load(&job.scenario) {
+    let scenario = match load_job(job) {
         Ok(s) => s,
-        Err(e) => {
-            let id = RunId {
-                file: &name,
-                seed_index: job.seed_index,
-                dir: PathBuf::from(&name),
-            };
-            tracing::warn!(scenario = %job.scenario.display(), "{e}");
-            return failed_entry(name.clone(), &id, None, e.to_string());
-        }
+        Err(entry) => return *entry,
     };
     run_loaded(&scenario, job.seed_index, out, renderer, mcap).0
 }

@@ -333,6 +333,18 @@ fn link_frame(
 
 const LINK_FRAMES: (u64, u64) = (5, 60);
 
+/// The truth pose sent with every benchmark frame: a camera at the origin, level.
+fn still_truth() -> camera_link::wire::TruthPose {
+    camera_link::wire::TruthPose {
+        delivery_seq: 0,
+        frame_index: 0,
+        capture_time_us: 0,
+        camera_position_m: [0.0; 3],
+        camera_orientation_wxyz: [1.0, 0.0, 0.0, 0.0],
+        vehicle_position_m: [0.0; 3],
+    }
+}
+
 /// Median ms from a rendered 640×480 frame to the same frame decoded by a Rust subscriber
 /// in this process (encode, Zenoh over TCP loopback, decode).
 fn camera_link_rust_ms(renderer: &str) -> anyhow::Result<f64> {
@@ -340,14 +352,7 @@ fn camera_link_rust_ms(renderer: &str) -> anyhow::Result<f64> {
     let mut server = camera_link::CameraServer::open(&endpoint, "bench", true)?;
     let client = camera_link::CameraClient::connect(&endpoint, "bench", "rust")?;
     let mut kinect = bench_kinect(renderer, false, 0)?;
-    let truth = camera_link::wire::TruthPose {
-        delivery_seq: 0,
-        frame_index: 0,
-        capture_time_us: 0,
-        camera_position_m: [0.0; 3],
-        camera_orientation_wxyz: [1.0, 0.0, 0.0, 0.0],
-        vehicle_position_m: [0.0; 3],
-    };
+    let truth = still_truth();
     let mut depth = Vec::new();
     let mut times = Vec::new();
     let (warm_up, frames) = LINK_FRAMES;
@@ -406,14 +411,7 @@ fn camera_link_python_ms(renderer: &str) -> anyhow::Result<Option<f64>> {
             return Ok(None);
         }
         let mut kinect = bench_kinect(renderer, false, 0)?;
-        let truth = camera_link::wire::TruthPose {
-            delivery_seq: 0,
-            frame_index: 0,
-            capture_time_us: 0,
-            camera_position_m: [0.0; 3],
-            camera_orientation_wxyz: [1.0, 0.0, 0.0, 0.0],
-            vehicle_position_m: [0.0; 3],
-        };
+        let truth = still_truth();
         let (warm_up, frames) = LINK_FRAMES;
         let mut times = Vec::new();
         for k in 0..warm_up + frames {

@@ -287,16 +287,9 @@ struct Started {
 /// be served, a command that cannot be started become error entries with the reason.
 pub fn run_job(job: &Job, out: &Path, setup: &ExternalSetup) -> Entry {
     let name = stem(&job.scenario);
-    let scenario = match format::load(&job.scenario) {
+    let scenario = match super::load_job(job) {
         Ok(s) => s,
-        Err(e) => {
-            let id = RunId {
-                file: &name,
-                seed_index: job.seed_index,
-                dir: PathBuf::from(&name),
-            };
-            return failed_entry(name.clone(), &id, None, e.to_string());
-        }
+        Err(entry) => return *entry,
     };
     let seed = scenario.file.seed.wrapping_add(job.seed_index);
     let id = RunId {
