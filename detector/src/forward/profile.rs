@@ -87,9 +87,10 @@ impl RowProfile {
         {
             self.lut_max = max_mm;
             self.bin_w = bin_w;
-            let lut: Vec<u16> = (0..=max_mm)
-                .map(|d| self.bin_of_depth(f64::from(d.max(1))))
-                .collect();
+            // Refilled in place: once grown to the largest range seen, no allocation.
+            let mut lut = std::mem::take(&mut self.lut);
+            lut.clear();
+            lut.extend((0..=max_mm).map(|d| self.bin_of_depth(f64::from(d.max(1)))));
             self.lut = lut;
         }
         let sampling = Sampling {
