@@ -64,7 +64,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Verdict> {
         .map_err(|e| anyhow::anyhow!("writing the outputs into {}: {e}", out.display()))?;
     print_summary(&output.result);
     println!("wrote {}", out.join("result.json").display());
-    for name in ["trajectory.csv", "flight.png", "topdown.png"] {
+    let map = output.map.is_some().then_some("map.png");
+    for name in ["trajectory.csv", "flight.png", "topdown.png"]
+        .into_iter()
+        .chain(map)
+    {
         println!("      {}", out.join(name).display());
     }
     if !output.key_frames.is_empty() {
