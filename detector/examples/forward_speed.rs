@@ -65,6 +65,14 @@ fn main() {
         eprintln!("no {} (run from the repository root)", root.display());
         return;
     };
+    // Masks for comparing two builds: `-- --save DIR` writes every real frame's mask as raw
+    // bytes (one byte a pixel) to DIR/NAME.mask.
+    let args: Vec<String> = std::env::args().collect();
+    let save = args
+        .iter()
+        .position(|a| a == "--save")
+        .and_then(|i| args.get(i + 1))
+        .map(Path::new);
     let (mut sum_iou, mut n_iou, mut sum_cpu) = (0.0, 0usize, 0.0);
     for dir in &dirs {
         let Ok(frame) = dataset::read_frame(dir) else {
@@ -83,6 +91,12 @@ fn main() {
         });
         sum_cpu += cpu;
         let r = det.detect(&view, &cfg, true);
+        if let Some(out) = save {
+            let path = out.join(format!("{}.mask", frame.name));
+            if let Err(e) = landsim_files::write_atomic(&path, &r.mask) {
+                eprintln!("{}: {e}", path.display());
+            }
+        }
         let iou = frame
             .label_classes()
             .map(|l| realeval::score(&r.mask, &l).0);
@@ -104,32 +118,5 @@ fn main() {
             dirs.len() as f64 * 1e3 / sum_cpu,
             sum_iou / n_iou.max(1) as f64
         );
-    }
-    // Masks for comparing two builds: `-- --save DIR` writes every real frame's mask as raw
-    // bytes (one byte a pixel) to DIR/NAME.mask.
-    let args: Vec<String> = std::env::args().collect();
-    if let Some(out) = args
-        .iter()
-        .position(|a| a == "--save")
-        .and_then(|i| args.get(i + 1))
-    {
-        for dir in &dirs {
-            let Ok(frame) = dataset::read_frame(dir) else {
-                continue;
-            };
-            let Ok(view) = DepthFrame::new(
-                &frame.depth,
-                frame.width,
-                frame.height,
-                frame.meta.intrinsics,
-            ) else {
-                continue;
-            };
-            let r = det.detect(&view, &cfg, true);
-            let path = Path::new(out).join(format!("{}.mask", frame.name));
-            if let Err(e) = landsim_files::write_atomic(&path, &r.mask) {
-                eprintln!("{}: {e}", path.display());
-            }
-        }
     }
 }

@@ -331,6 +331,23 @@ fn link_frame(
     (header, f.depth_mm.clone())
 }
 
+/// Renders frame `k` and publishes it; the moment of publication (after the render).
+fn publish_link_frame(
+    server: &mut camera_link::CameraServer,
+    kinect: &mut sim::kinect::Kinect,
+    k: u64,
+    truth: &camera_link::wire::TruthPose,
+) -> anyhow::Result<Instant> {
+    let (header, image) = link_frame(kinect, k);
+    let start = Instant::now();
+    server.publish(&camera_link::Delivery {
+        header,
+        depth: &image,
+        truth,
+    })?;
+    Ok(start)
+}
+
 const LINK_FRAMES: (u64, u64) = (5, 60);
 
 /// The truth pose sent with every benchmark frame: a camera at the origin, level.
@@ -359,13 +376,7 @@ fn camera_link_rust_ms(renderer: &str) -> anyhow::Result<f64> {
     // The subscription takes a moment to reach the publisher: frames until the first arrives.
     let deadline = Instant::now() + std::time::Duration::from_secs(10);
     for k in 0..warm_up + frames {
-        let (header, image) = link_frame(&mut kinect, k);
-        let start = Instant::now();
-        server.publish(&camera_link::Delivery {
-            header,
-            depth: &image,
-            truth: &truth,
-        })?;
+        let start = publish_link_frame(&mut server, &mut kinect, k, &truth)?;
         let got = client.next_frame(std::time::Duration::from_millis(500), &mut depth);
         let ms = 1e3 * start.elapsed().as_secs_f64();
         match got {
@@ -415,13 +426,7 @@ fn camera_link_python_ms(renderer: &str) -> anyhow::Result<Option<f64>> {
         let (warm_up, frames) = LINK_FRAMES;
         let mut times = Vec::new();
         for k in 0..warm_up + frames {
-            let (header, image) = link_frame(&mut kinect, k);
-            let start = Instant::now();
-            server.publish(&camera_link::Delivery {
-                header,
-                depth: &image,
-                truth: &truth,
-            })?;
+            let start = publish_link_frame(&mut server, &mut kinect, k, &truth)?;
             let deadline = start + std::time::Duration::from_secs(5);
             loop {
                 match server.next_ack(deadline) {
