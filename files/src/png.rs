@@ -1,6 +1,16 @@
 //! The one PNG writer of the workspace: 16-bit greyscale depth, 8-bit greyscale masks and
-//! labels, 8-bit RGB pictures, encoded with the `png` crate's defaults and written through
+//! labels, 8-bit RGB pictures, encoded with the `png` crate and written through
 //! [`crate::write_atomic`] (temporary name, then rename).
+//!
+//! The deflate settings are chosen per kind from measured encodes of a run's files (2-core
+//! machine, 2026-12-17), against the crate's default (`Balanced`), which spent about a seventh
+//! of a procedural run's CPU on them:
+//! - 16-bit depth: zlib level 1, no filter: 3–5 ms a 640×480 frame instead of 78–97 ms, and
+//!   the file within −6 %…+27 % of the default's (noise defeats the filters).
+//! - 8-bit masks and labels: `fdeflate` (the crate's `Fast`): under 1 ms, small anyway.
+//! - RGB pictures (plots, previews, which the suite's report shows and whose total size is a
+//!   target): zlib level 3 with the adaptive filter: 1.4–3.4× faster than the default, files
+//!   within 6 % of its size.
 
 use crate::write::{write_atomic, WriteError};
 use std::io;
@@ -18,6 +28,19 @@ pub enum PngKind {
 }
 
 impl PngKind {
+    /// How this kind is compressed (see the module doc).
+    fn configure<W: io::Write>(self, enc: &mut png::Encoder<W>) {
+        use png::{DeflateCompression, Filter};
+        match self {
+            PngKind::Gray16 => {
+                enc.set_deflate_compression(DeflateCompression::Level(1));
+                enc.set_filter(Filter::NoFilter);
+            }
+            PngKind::Gray8 => enc.set_deflate_compression(DeflateCompression::FdeflateUltraFast),
+            PngKind::Rgb8 => enc.set_deflate_compression(DeflateCompression::Level(3)),
+        }
+    }
+
     fn bytes_per_pixel(self) -> usize {
         match self {
             PngKind::Gray16 => 2,
@@ -54,6 +77,7 @@ pub fn encode_png(width: u32, height: u32, kind: PngKind, data: &[u8]) -> io::Re
         let mut enc = png::Encoder::new(&mut buf, width, height);
         enc.set_color(color);
         enc.set_depth(depth);
+        kind.configure(&mut enc);
         let mut w = enc.write_header().map_err(io::Error::other)?;
         w.write_image_data(data).map_err(io::Error::other)?;
         w.finish().map_err(io::Error::other)?;

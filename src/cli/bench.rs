@@ -39,6 +39,12 @@ pub struct BenchArgs {
     /// Measure only the camera link figures (frame delivery over Zenoh).
     #[arg(long)]
     pub camera_link_only: bool,
+    /// Procedural generators whose worlds the draw-and-judge figure times.
+    #[arg(long, default_value = "scenarios/procedural")]
+    pub procedural: PathBuf,
+    /// Measure only the procedural world figure (draw the tables, run the oracle).
+    #[arg(long)]
+    pub procedural_only: bool,
 }
 
 /// One measured figure.
@@ -198,6 +204,82 @@ fn library_wall_s(
         );
     }
     Ok((wall, entries.len()))
+}
+
+/// Seeds per generator the procedural figure draws and judges.
+const PROCEDURAL_SEEDS: u64 = 50;
+
+/// Milliseconds to draw each world of every generator in `dir` (seeds 1 to
+/// [`PROCEDURAL_SEEDS`]) and judge it with the oracle as a run's end does (largest discs,
+/// the verdict of a touchdown at the search centre): one entry per world.
+fn procedural_world_ms(dir: &Path) -> anyhow::Result<Vec<f64>> {
+    use scenarios::procedural::{Happened, OracleSetup};
+    let files = scenarios::suite::discover(dir)
+        .map_err(|e| super::bad_input(format!("{}: cannot read the folder: {e}", dir.display())))?;
+    let mut times = Vec::new();
+    for path in files {
+        let scenario = load_scenario(&path)?;
+        for seed in 1..=PROCEDURAL_SEEDS {
+            let start = Instant::now();
+            let world = scenario
+                .resolved(seed)
+                .map_err(|e| super::bad_input(e.to_string()))?;
+            let setup = OracleSetup::of(&world.file).ok_or_else(|| {
+                super::bad_input(format!(
+                    "{}: no [companion], so no search area to judge",
+                    path.display()
+                ))
+            })?;
+            let seen = Happened {
+                crashed: false,
+                used_fallback: false,
+                touchdown: Some((setup.oracle.area().center_m, true)),
+            };
+            std::hint::black_box(setup.judge(&seen));
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    if times.is_empty() {
+        return Err(super::bad_input(format!(
+            "{}: no scenario files (*.toml)",
+            dir.display()
+        )));
+    }
+    Ok(times)
+}
+
+/// The draw-and-judge figures of the generators in `dir`: the median world and the worst
+/// world, each the median over `r` passes.
+fn procedural_figures(dir: &Path, r: usize, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+    let mut worlds = 0;
+    let mut worst = Vec::new();
+    let typical = measure(r, || {
+        let times = procedural_world_ms(dir)?;
+        worlds = times.len();
+        worst.push(times.iter().copied().fold(0.0, f64::max));
+        Ok(median(times))
+    })?;
+    let note = format!(
+        "{}: {worlds} worlds (every generator × seeds 1–{PROCEDURAL_SEEDS}): resolve the tables, build the oracle, largest discs and verdict; one thread",
+        dir.display()
+    );
+    figures.push(figure(
+        "procedural world: draw + judge, median",
+        typical,
+        "ms/world",
+        Some(5.0),
+        false,
+        note.clone(),
+    ));
+    figures.push(figure(
+        "procedural world: draw + judge, worst",
+        median(worst[1..].to_vec()), // the first pass is the warm-up
+        "ms/world",
+        Some(5.0),
+        false,
+        note,
+    ));
+    Ok(())
 }
 
 /// Obstacle counts the camera figures are also measured over (besides the scenario's own).
@@ -541,8 +623,13 @@ fn figure(
 pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
     let r = args.repeats;
     let mut figures = Vec::new();
-    if args.camera_link_only {
-        camera_link_figures(args, &mut figures)?;
+    if args.camera_link_only || args.procedural_only {
+        if args.camera_link_only {
+            camera_link_figures(args, &mut figures)?;
+        }
+        if args.procedural_only {
+            procedural_figures(&args.procedural, r, &mut figures)?;
+        }
         return Ok(BenchReport {
             machine: machine(),
             landsim_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -708,6 +795,7 @@ pub fn measure_all(args: &BenchArgs) -> anyhow::Result<BenchReport> {
             "640×480, one thread",
         ));
     }
+    procedural_figures(&args.procedural, r, &mut figures)?;
     let fps = measure(r, forward_fps)?;
     figures.push(figure(
         "detector forward model with roll search",
