@@ -238,12 +238,9 @@ impl OracleSetup {
     pub fn judge(&self, seen: &Happened) -> OracleReport {
         let r = self.decision_radius_m;
         let disc_exists = self.oracle.exists(r);
-        let discs = self.oracle.discs(r);
-        let largest_radius_m = self
-            .oracle
-            .largest()
-            .map(|d| d.radius_m)
-            .filter(|r| r.is_finite());
+        let largest = self.oracle.largest();
+        let discs = self.oracle.discs_beside(largest, r);
+        let largest_radius_m = largest.map(|d| d.radius_m).filter(|r| r.is_finite());
         let area = self.oracle.area();
         let touchdown_clearance_m = seen
             .touchdown

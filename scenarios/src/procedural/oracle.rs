@@ -53,7 +53,27 @@ pub struct SearchArea {
 #[derive(Debug, Clone)]
 pub struct Oracle {
     footprints: Vec<Footprint>,
+    /// Per footprint, a circle that holds it (centre, radius): `|p − centre| − radius` is a
+    /// lower bound of the distance from `p`, which spares the exact distance to far ones.
+    bounds: Vec<(DVec2, f64)>,
     area: SearchArea,
+}
+
+/// A lower bound counts as "far enough" only this far above the limit, metres, so that
+/// rounding in the bound can never pass a point the exact distance would fail: the answers
+/// are those of the exact distances alone.
+const BOUND_MARGIN_M: f64 = 1e-9;
+
+/// A circle holding footprint `f`: (centre, radius).
+fn bounding_circle(f: &Footprint) -> (DVec2, f64) {
+    match f {
+        Footprint::Disc { center, radius } => (*center, *radius),
+        Footprint::Polygon(v) => {
+            let c = v.iter().copied().sum::<DVec2>() / v.len().max(1) as f64;
+            let r = v.iter().map(|p| p.distance(c)).fold(0.0, f64::max);
+            (c, r)
+        }
+    }
 }
 
 /// A boundary curve of the admissible set.
@@ -152,7 +172,12 @@ fn overlap(p: (DVec2, DVec2), q: (DVec2, DVec2)) -> bool {
 impl Oracle {
     /// The oracle of `footprints` (see [`Footprint::of_scene`]) for centres in `area`.
     pub fn new(footprints: Vec<Footprint>, area: SearchArea) -> Oracle {
-        Oracle { footprints, area }
+        let bounds = footprints.iter().map(bounding_circle).collect();
+        Oracle {
+            footprints,
+            bounds,
+            area,
+        }
     }
 
     /// The search area.
@@ -162,10 +187,13 @@ impl Oracle {
 
     /// Distance from `p` to the nearest footprint (infinite without any).
     pub fn clearance(&self, p: DVec2) -> f64 {
-        self.footprints
-            .iter()
-            .map(|f| f.distance_to_point(p))
-            .fold(f64::INFINITY, f64::min)
+        let mut nearest = f64::INFINITY;
+        for (f, (c, r)) in self.footprints.iter().zip(&self.bounds) {
+            if p.distance(*c) - r < nearest + BOUND_MARGIN_M {
+                nearest = nearest.min(f.distance_to_point(p));
+            }
+        }
+        nearest
     }
 
     fn center(&self) -> DVec2 {
@@ -174,11 +202,16 @@ impl Oracle {
 
     /// Whether `p` may be the centre of a clear disc of radius `r` (within [`TOLERANCE_M`]).
     pub fn admissible(&self, p: DVec2, r: f64) -> bool {
+        let need = r - TOLERANCE_M;
         p.distance(self.center()) <= self.area.radius_m + TOLERANCE_M
             && self
                 .footprints
                 .iter()
-                .all(|f| f.distance_to_point(p) >= r - TOLERANCE_M)
+                .zip(&self.bounds)
+                .all(|(f, (c, bound))| {
+                    p.distance(*c) - bound >= need + BOUND_MARGIN_M
+                        || f.distance_to_point(p) >= need
+                })
     }
 
     /// Every candidate centre for radius `r` (see the module documentation).
@@ -268,7 +301,12 @@ impl Oracle {
     /// Up to [`DISCS_LISTED`] clear discs of at least radius `r`: the largest one first, then
     /// the candidates for `r` with the most clearance, each at least `2 r` from those listed.
     pub fn discs(&self, r: f64) -> Vec<DiscAt> {
-        let Some(first) = self.largest().filter(|d| d.radius_m >= r - TOLERANCE_M) else {
+        self.discs_beside(self.largest(), r)
+    }
+
+    /// [`Oracle::discs`] given the world's [`Oracle::largest`] disc, already found.
+    pub fn discs_beside(&self, largest: Option<DiscAt>, r: f64) -> Vec<DiscAt> {
+        let Some(first) = largest.filter(|d| d.radius_m >= r - TOLERANCE_M) else {
             return Vec::new();
         };
         let mut scored: Vec<(f64, DVec2)> = self
@@ -345,5 +383,41 @@ mod tests {
         let o = Oracle::new(Vec::new(), area(1.0));
         assert!(o.exists(100.0));
         assert_eq!(o.largest().unwrap().radius_m, f64::INFINITY);
+    }
+
+    proptest::proptest! {
+        /// The bounding-circle shortcut changes no answer: clearance and admissibility equal,
+        /// bit for bit, those from every footprint's exact distance.
+        #[test]
+        fn the_bound_shortcut_gives_the_exact_answers(
+            shapes in proptest::collection::vec(
+                (-3.0f64..3.0, -3.0f64..3.0, 0.01f64..1.5, 0.01f64..1.5, -180.0f64..180.0, proptest::bool::ANY),
+                0..12,
+            ),
+            points in proptest::collection::vec((-4.0f64..4.0, -4.0f64..4.0, 0.0f64..1.0), 1..40),
+        ) {
+            let footprints: Vec<Footprint> = shapes
+                .iter()
+                .map(|&(x, y, a, b, yaw, disc)| {
+                    if disc {
+                        Footprint::Disc { center: DVec2::new(x, y), radius: a }
+                    } else {
+                        Footprint::rectangle(DVec2::new(x, y), DVec2::new(a, b), yaw)
+                    }
+                })
+                .collect();
+            let o = Oracle::new(footprints.clone(), area(2.0));
+            for &(x, y, r) in &points {
+                let p = DVec2::new(x, y);
+                let exact = footprints
+                    .iter()
+                    .map(|f| f.distance_to_point(p))
+                    .fold(f64::INFINITY, f64::min);
+                proptest::prop_assert_eq!(o.clearance(p).to_bits(), exact.to_bits());
+                let admissible = p.distance(DVec2::ZERO) <= 2.0 + TOLERANCE_M
+                    && footprints.iter().all(|f| f.distance_to_point(p) >= r - TOLERANCE_M);
+                proptest::prop_assert_eq!(o.admissible(p, r), admissible);
+            }
+        }
     }
 }
