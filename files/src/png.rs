@@ -4,13 +4,13 @@
 //!
 //! The deflate settings are chosen per kind from measured encodes of a run's files (2-core
 //! machine, 2026-12-17), against the crate's default (`Balanced`), which spent about a seventh
-//! of a procedural run's CPU on them:
+//! of a procedural run's CPU on the raw depth frames alone:
 //! - 16-bit depth: zlib level 1, no filter: 3–5 ms a 640×480 frame instead of 78–97 ms, and
-//!   the file within −6 %…+27 % of the default's (noise defeats the filters).
+//!   the file within −6 %…+27 % of the default's (sensor noise defeats the filters).
 //! - 8-bit masks and labels: `fdeflate` (the crate's `Fast`): under 1 ms, small anyway.
-//! - RGB pictures (plots, previews, which the suite's report shows and whose total size is a
-//!   target): zlib level 3 with the adaptive filter: 1.4–3.4× faster than the default, files
-//!   within 6 % of its size.
+//! - RGB pictures (plots, previews): the default. The suite's report shows them and their
+//!   total size is a target; zlib level 3 made them 3–6 % larger and level 1 half as large
+//!   again, for a saving of about 2 % of a run.
 
 use crate::write::{write_atomic, WriteError};
 use std::io;
@@ -37,7 +37,7 @@ impl PngKind {
                 enc.set_filter(Filter::NoFilter);
             }
             PngKind::Gray8 => enc.set_deflate_compression(DeflateCompression::FdeflateUltraFast),
-            PngKind::Rgb8 => enc.set_deflate_compression(DeflateCompression::Level(3)),
+            PngKind::Rgb8 => enc.set_compression(png::Compression::Balanced),
         }
     }
 
