@@ -54,7 +54,7 @@ fn cast(c: &mut Criterion) {
                 rays.iter()
                     .filter(|&&d| {
                         let ground = rs.ground().cast(p.position_m, d);
-                        let t = ground.map_or(sim::kinect::raycast::FAR_M, |h| h.t);
+                        let t = ground.map_or(sim::kinect::ray::FAR_M, |h| h.t);
                         rs.cast_obstacles_linear(p.position_m, d, t)
                             .or(ground)
                             .is_some()

@@ -102,7 +102,7 @@ fn scene() -> impl Strategy<Value = Scene> {
         })
 }
 
-fn same_hit(a: Option<sim::kinect::raycast::Hit>, b: Option<sim::kinect::raycast::Hit>) -> bool {
+fn same_hit(a: Option<sim::kinect::ray::Hit>, b: Option<sim::kinect::ray::Hit>) -> bool {
     match (a, b) {
         (None, None) => true,
         (Some(a), Some(b)) => {

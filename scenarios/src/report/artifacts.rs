@@ -24,7 +24,7 @@ pub fn write_artifacts(
         .iter()
         .map(|v| {
             let ground = scene.terrain_height_at(v.position_m.x, v.position_m.y);
-            v.footprint(ground, sim::kinect::raycast::FAR_M)
+            v.footprint(ground, sim::kinect::ray::FAR_M)
         })
         .filter(|f| !f.is_empty())
         .collect();

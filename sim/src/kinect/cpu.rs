@@ -10,7 +10,8 @@
 //! every pixel gives ([`CpuRenderer::render_reference`]).
 
 use super::camera::{CameraPose, Intrinsics};
-use super::raycast::{Frustum, RayScene, FAR_M};
+use super::ray::FAR_M;
+use super::raycast::{Frustum, RayScene};
 use super::render::{RenderOutput, RowOut};
 use crate::scene::Scene;
 

@@ -26,7 +26,7 @@ use rayon::prelude::*;
 use super::camera::{CameraPose, Intrinsics};
 use super::ground::GroundCaster;
 use super::mesh::{GpuVertex, SceneMesh};
-use super::raycast::{FAR_M, NEAR_M};
+use super::ray::{FAR_M, NEAR_M};
 use super::render::{RenderOutput, RowOut};
 use super::KinectError;
 use crate::scene::{object_id, Scene};

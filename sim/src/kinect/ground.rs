@@ -16,7 +16,7 @@
 use glam::{DMat3, DVec3};
 
 use super::camera::{CameraPose, Intrinsics};
-use super::raycast::{Hit, FAR_M, NEAR_M};
+use super::ray::{Hit, FAR_M, NEAR_M};
 use super::render::RowOut;
 use crate::scene::{object_id, Scene};
 

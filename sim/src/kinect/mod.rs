@@ -43,6 +43,7 @@ pub mod gpu;
 pub mod ground;
 pub mod mesh;
 pub mod output;
+pub mod ray;
 pub mod raycast;
 pub mod render;
 

@@ -3,7 +3,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::raycast::Hit;
+use super::ray::Hit;
 use crate::scene::object_id;
 
 /// Owned, reused per-frame buffers written by either renderer (row-major, `width × height`).
