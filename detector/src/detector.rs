@@ -14,7 +14,7 @@ use crate::result::DetectionResult;
 use crate::roll::RollScorer;
 use crate::rotate::RowMap;
 use crate::vdisparity::VDisparity;
-use crate::verdict::{judge, Components, Reason, Verdict};
+use crate::verdict::{Components, Reason, Verdict};
 use crate::{a3, lz, prior};
 use thiserror::Error;
 
@@ -291,7 +291,7 @@ impl Detector {
         (r.verdict, r.reason) = if invalid_attitude {
             (Verdict::Unknown, Reason::InvalidAttitude)
         } else {
-            judge(r, cfg, counts.valid, classified)
+            r.judged(cfg, counts.valid, classified)
         };
         &self.result
     }

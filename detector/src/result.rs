@@ -51,6 +51,31 @@ pub struct DetectionResult {
 }
 
 impl DetectionResult {
+    /// The verdict rule every method shares: too few readings or no fit → unknown, a fit RMS
+    /// above the limit (or NaN) → unknown, any obstacle → unsafe, else safe. `valid` is the
+    /// number of pixels with a reading, `classified` whether a ground model was found.
+    pub(crate) fn judged(
+        &self,
+        cfg: &crate::config::DetectorConfig,
+        valid: usize,
+        classified: bool,
+    ) -> (Verdict, Reason) {
+        if self.valid_fraction < cfg.min_valid_fraction || valid < cfg.min_valid_pixels {
+            (Verdict::Unknown, Reason::TooFewReadings)
+        } else if !classified {
+            (Verdict::Unknown, Reason::FitFailed)
+        } else if self
+            .fit_rms_mm
+            .is_some_and(|e| e.is_nan() || e > cfg.max_fit_rms_mm)
+        {
+            (Verdict::Unknown, Reason::FitUntrusted)
+        } else if self.obstacles > 0 {
+            (Verdict::Unsafe, Reason::Obstacle)
+        } else {
+            (Verdict::Safe, Reason::Clear)
+        }
+    }
+
     pub(crate) fn empty(method: Method) -> Self {
         Self {
             method,

@@ -21,31 +21,6 @@ pub enum Verdict {
     Unknown,
 }
 
-/// The verdict rule every method shares: too few readings or no fit → unknown, a fit RMS
-/// above the limit (or NaN) → unknown, any obstacle → unsafe, else safe. `valid` is the
-/// number of pixels with a reading, `classified` whether a ground model was found.
-pub fn judge(
-    r: &crate::result::DetectionResult,
-    cfg: &crate::config::DetectorConfig,
-    valid: usize,
-    classified: bool,
-) -> (Verdict, Reason) {
-    if r.valid_fraction < cfg.min_valid_fraction || valid < cfg.min_valid_pixels {
-        (Verdict::Unknown, Reason::TooFewReadings)
-    } else if !classified {
-        (Verdict::Unknown, Reason::FitFailed)
-    } else if r
-        .fit_rms_mm
-        .is_some_and(|e| e.is_nan() || e > cfg.max_fit_rms_mm)
-    {
-        (Verdict::Unknown, Reason::FitUntrusted)
-    } else if r.obstacles > 0 {
-        (Verdict::Unsafe, Reason::Obstacle)
-    } else {
-        (Verdict::Safe, Reason::Clear)
-    }
-}
-
 /// Why the verdict is what it is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -56,7 +56,7 @@ use crate::config::DetectorConfig;
 use crate::frame::DepthFrame;
 use crate::result::DetectionResult;
 use crate::rotate::RowMap;
-use crate::verdict::{judge, Components};
+use crate::verdict::Components;
 use crate::Method;
 use profile::{RowProfile, Sampling};
 use refine::InversePlane;
@@ -488,7 +488,7 @@ impl ForwardDetector {
             r.obstacles = self.components.count;
             r.largest_obstacle_m2 = self.components.largest_m2;
         }
-        (r.verdict, r.reason) = judge(r, cfg, counts.valid, classified);
+        (r.verdict, r.reason) = r.judged(cfg, counts.valid, classified);
     }
 
     /// The best line in rows of `map` with its score (of the readings `res.0` takes) and
