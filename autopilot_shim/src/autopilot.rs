@@ -160,21 +160,33 @@ fn thrust_curve(p: &Params) -> ThrustCurve {
     }
 }
 
-type CtxParts = (f64, LandDetector, MixLimits, Option<DVec3>, PilotInput, u64);
+/// What a flight mode sees of the autopilot besides the parameters and the estimate: small
+/// values copied out each loop, so that a [`Ctx`] can be built while the mode state, the
+/// controllers and the mission are borrowed mutably.
+#[derive(Debug, Clone, Copy)]
+struct CtxInputs {
+    hover: f64,
+    land: LandDetector,
+    limits: MixLimits,
+    home: Option<DVec3>,
+    pilot: PilotInput,
+    now_us: u64,
+}
 
-fn make_ctx<'a>(p: &'a Params, est: &'a Estimate, dt: f64, parts: CtxParts) -> Ctx<'a> {
-    let (hover, land, limits, home, pilot, now_us) = parts;
-    Ctx {
-        p,
-        est,
-        dt,
-        hover,
-        landed: land.landed(),
-        maybe_landed: land.maybe_landed(),
-        limits,
-        home: home.unwrap_or(est.position),
-        pilot,
-        now_us,
+impl CtxInputs {
+    fn ctx<'a>(self, p: &'a Params, est: &'a Estimate, dt: f64) -> Ctx<'a> {
+        Ctx {
+            p,
+            est,
+            dt,
+            hover: self.hover,
+            landed: self.land.landed(),
+            maybe_landed: self.land.maybe_landed(),
+            limits: self.limits,
+            home: self.home.unwrap_or(est.position),
+            pilot: self.pilot,
+            now_us: self.now_us,
+        }
     }
 }
 
@@ -312,30 +324,18 @@ impl Autopilot {
     }
 
     fn ctx<'a>(&'a self, est: &'a Estimate, dt: f64) -> Ctx<'a> {
-        make_ctx(
-            &self.params,
-            est,
-            dt,
-            (
-                self.hover,
-                self.land,
-                self.limits,
-                self.home,
-                self.pilot,
-                self.now_us,
-            ),
-        )
+        self.ctx_inputs().ctx(&self.params, est, dt)
     }
 
-    fn ctx_parts(&self) -> CtxParts {
-        (
-            self.hover,
-            self.land,
-            self.limits,
-            self.home,
-            self.pilot,
-            self.now_us,
-        )
+    fn ctx_inputs(&self) -> CtxInputs {
+        CtxInputs {
+            hover: self.hover,
+            land: self.land,
+            limits: self.limits,
+            home: self.home,
+            pilot: self.pilot,
+            now_us: self.now_us,
+        }
     }
 
     fn battery_v(&self) -> f64 {
@@ -457,8 +457,7 @@ impl Autopilot {
         }
         let est = self.estimate;
         let home_z = self.home.map_or(est.position.z, |h| h.z);
-        let parts = self.ctx_parts();
-        let ctx = make_ctx(&self.params, &est, 1.0 / 400.0, parts);
+        let ctx = self.ctx_inputs().ctx(&self.params, &est, 1.0 / 400.0);
         if let ModeState::Guided(g) = &mut self.state {
             g.start_takeoff(&ctx, home_z + alt_m);
         }
@@ -745,8 +744,7 @@ impl Autopilot {
 
     fn fly(&mut self, dt: f64) -> MotorOutputs {
         let est = self.estimate;
-        let parts = self.ctx_parts();
-        let ctx = make_ctx(&self.params, &est, dt, parts);
+        let ctx = self.ctx_inputs().ctx(&self.params, &est, dt);
         let mut io = AutoIo {
             mission: &mut self.mission,
             auto_armed: self.auto_armed,
