@@ -46,7 +46,7 @@ fn hover_each_rotor_carries_a_quarter_of_the_weight() {
     let mut sum = [0.0; 4];
     let mut n = 0.0;
     f.run(5.0, |f| {
-        let t = f.plant.truth().thrusts_n;
+        let t = f.plant().truth().thrusts_n;
         for i in 0..4 {
             sum[i] += t[i];
         }
@@ -73,18 +73,18 @@ fn hover_each_rotor_carries_a_quarter_of_the_weight() {
 fn roll_step_in_stabilize() {
     let mut f = hovering(8.0, 20.0);
     f.centre_sticks();
-    f.ap.set_mode(Mode::Stabilize).unwrap();
+    f.ap().set_mode(Mode::Stabilize).unwrap();
     f.run_for(1.0);
     let step = 10f64.to_radians();
-    f.ap.set_pilot_input(PilotInput {
+    f.ap().set_pilot_input(PilotInput {
         roll: 10.0 / 30.0, // full stick = ANGLE_MAX (30°)
         ..PilotInput::CENTRED
     });
     let t0 = f.t();
-    let r0 = euler(f.plant.truth().attitude).x;
+    let r0 = euler(f.plant().truth().attitude).x;
     let mut log = Vec::new();
     f.run(1.5, |f| {
-        log.push((f.t() - t0, euler(f.plant.truth().attitude).x));
+        log.push((f.t() - t0, euler(f.plant().truth().attitude).x));
         true
     });
     let (rise, overshoot) = rise_and_overshoot(&log, r0, step);
@@ -105,27 +105,27 @@ fn roll_step_in_stabilize() {
 fn altitude_step_in_alt_hold() {
     let mut f = hovering(5.0, 20.0);
     f.centre_sticks();
-    f.ap.set_mode(Mode::AltHold).unwrap();
+    f.ap().set_mode(Mode::AltHold).unwrap();
     f.run_for(2.0);
-    let z0 = f.plant.truth().position_m.z;
-    f.ap.set_pilot_input(PilotInput {
+    let z0 = f.plant().truth().position_m.z;
+    f.ap().set_pilot_input(PilotInput {
         throttle: 1.0,
         ..PilotInput::CENTRED
     });
     let t0 = f.t();
     let mut vlog = Vec::new();
     f.run(1.6, |f| {
-        vlog.push((f.t() - t0, f.plant.truth().velocity_mps.z));
+        vlog.push((f.t() - t0, f.plant().truth().velocity_mps.z));
         true
     });
     f.centre_sticks();
-    let target_est = f.ap.status().target_altitude.expect("ALT_HOLD target");
+    let target_est = f.ap().status().target_altitude.expect("ALT_HOLD target");
     // the target is in the estimate's frame; the step is measured on truth
-    let offset = f.plant.truth().position_m.z - f.ap.status().position.z;
+    let offset = f.plant().truth().position_m.z - f.ap().status().position.z;
     let target = target_est + offset;
     let mut zlog = Vec::new();
     f.run(6.0, |f| {
-        zlog.push((f.t() - t0, f.plant.truth().position_m.z));
+        zlog.push((f.t() - t0, f.plant().truth().position_m.z));
         true
     });
     let (v_rise, _) = rise_and_overshoot(&vlog, 0.0, 2.5);
@@ -159,65 +159,65 @@ fn battery_drain_triggers_land() {
     f.guided_takeoff(5.0);
     let mut land_at = None;
     f.run(120.0, |f| {
-        if f.ap.mode() == Mode::Land {
+        if f.ap().mode() == Mode::Land {
             land_at = Some(f.t());
         }
         land_at.is_none()
     });
     assert!(land_at.is_some(), "LAND after the battery drained");
-    assert!(f.ap.status().failsafes.contains(&Failsafe::BatteryLow));
+    assert!(f.ap().status().failsafes.contains(&Failsafe::BatteryLow));
     assert!(f.texts().iter().any(|t| t.contains("Battery failsafe")));
-    f.run(40.0, |f| f.ap.armed());
-    assert!(!f.ap.armed(), "landed and disarmed");
+    f.run(40.0, |f| f.ap().armed());
+    assert!(!f.ap().armed(), "landed and disarmed");
 }
 
 #[test]
 fn prearm_refuses_with_a_reason() {
     let mut f = Flight::new();
-    f.drop_fixes = true;
+    f.set_position_lost(true);
     f.run_for(2.0);
     // GUIDED needs a position estimate: the mode change itself is refused
-    assert!(f.ap.set_mode(Mode::Guided).is_err());
+    assert!(f.ap().set_mode(Mode::Guided).is_err());
     f.tick(); // collects the STATUSTEXTs
     assert!(f.texts().iter().any(|t| t.contains("requires position")));
     // STABILIZE with the throttle stick at mid: "Arm: Throttle too high", an arming check
     // that is not part of the pre-arm bit (ArduCopter's arm_checks)
-    f.ap.set_pilot_input(PilotInput::CENTRED);
-    assert_eq!(f.ap.status().prearm_failure, None);
-    let err = f.ap.arm(false).unwrap_err();
+    f.ap().set_pilot_input(PilotInput::CENTRED);
+    assert_eq!(f.ap().status().prearm_failure, None);
+    let err = f.ap().arm(false).unwrap_err();
     assert_eq!(err, "Arm: Throttle too high");
-    assert!(!f.ap.armed());
+    assert!(!f.ap().armed());
     f.tick();
     assert!(f.texts().iter().any(|t| t == "Arm: Throttle too high"));
     // throttle down (the SITL receiver's default): armable; but not with the pack below
     // BATT_ARM_VOLT
-    f.ap.set_pilot_input(PilotInput::CENTRED);
-    assert_eq!(f.ap.status().prearm_failure, None);
-    f.ap.set_param("BATT_ARM_VOLT", 13.0).unwrap();
-    let err = f.ap.arm(false).unwrap_err();
+    f.ap().set_pilot_input(PilotInput::CENTRED);
+    assert_eq!(f.ap().status().prearm_failure, None);
+    f.ap().set_param("BATT_ARM_VOLT", 13.0).unwrap();
+    let err = f.ap().arm(false).unwrap_err();
     assert!(err.contains("below minimum arming voltage"), "{err}");
-    f.ap.set_param("BATT_ARM_VOLT", 10.5).unwrap();
+    f.ap().set_param("BATT_ARM_VOLT", 10.5).unwrap();
     // with fixes again GUIDED arms
-    f.drop_fixes = false;
+    f.set_position_lost(false);
     f.run_for(2.0);
-    f.ap.set_mode(Mode::Guided).unwrap();
-    f.ap.arm(false).unwrap();
-    assert!(f.ap.armed());
+    f.ap().set_mode(Mode::Guided).unwrap();
+    f.ap().arm(false).unwrap();
+    assert!(f.ap().armed());
 }
 
 #[test]
 fn land_10m_touches_down_slowly_and_disarms() {
     let mut f = hovering(10.0, 5.0);
-    let n_before = f.plant.touchdowns().len();
-    f.ap.set_mode(Mode::Land).unwrap();
+    let n_before = f.plant().touchdowns().len();
+    f.ap().set_mode(Mode::Land).unwrap();
     let mut disarmed_at = None;
     f.run(60.0, |f| {
-        if !f.ap.armed() {
+        if !f.ap().armed() {
             disarmed_at = Some(f.t());
         }
-        f.ap.armed()
+        f.ap().armed()
     });
-    let td = f.plant.touchdowns()[n_before..]
+    let td = f.plant().touchdowns()[n_before..]
         .first()
         .cloned()
         .expect("touched down");
@@ -235,5 +235,5 @@ fn land_10m_touches_down_slowly_and_disarms() {
     );
     // land detector: 1 s of lower-limit, still, slow; plus the touchdown throttle cut
     assert!(t_disarm - td.time_s <= 3.0);
-    assert_eq!(f.ap.status().landed_state, LandedState::OnGround);
+    assert_eq!(f.ap().status().landed_state, LandedState::OnGround);
 }

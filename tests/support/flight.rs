@@ -1,49 +1,21 @@
-//! Lockstep loop of the real plant and the autopilot for the flight tests: `Plant::step` at
-//! 1200 Hz, every third step `SensorSuite::sample` → `SensorInput` → `Autopilot::update`.
+//! The flight tests' vehicle: the scenarios' own plant–sensors–autopilot loop
+//! ([`VehicleSim`]: `Plant::step` at 1200 Hz, every third step the sensors sampled into one
+//! `Autopilot::update`), built from a test's plant, sensor and parameter configurations on
+//! flat ground, with the autopilot's STATUSTEXTs collected.
 
 #![allow(dead_code)]
 
-use autopilot_shim::hal::{PositionFix, SensorInput};
 use autopilot_shim::params::Params;
 use autopilot_shim::{Autopilot, Mode, PilotInput};
+use scenarios::runner::vehicle::{World, STEPS_PER_CONTROL};
+use scenarios::runner::VehicleSim;
 use sim::plant::{Plant, PlantConfig};
 use sim::scene::Scene;
-use sim::sensors::{SensorSample, SensorSuite, SensorsConfig};
+use sim::sensors::{SensorSuite, SensorsConfig};
 
-/// Physics steps per autopilot loop (1200 Hz / 400 Hz).
-pub const SUBSTEPS: usize = 3;
-
-/// Copy a sensor sample field by field, as a HIL rig would.
-pub fn to_input(s: &SensorSample) -> SensorInput {
-    let us = |t: f64| (t * 1e6).round().max(0.0) as u64;
-    SensorInput {
-        time_us: us(s.time_s),
-        gyro_rps: s.imu.gyro_rps.to_array(),
-        accel_mps2: s.imu.accel_mps2.to_array(),
-        baro_altitude_m: s.baro.map(|b| b.altitude_m),
-        position_fix: s.position_fix.map(|f| PositionFix {
-            position_m: f.position_m.to_array(),
-            velocity_mps: f.velocity_mps.to_array(),
-            measured_at_us: us(f.measured_at_s),
-        }),
-        rangefinder_m: s.rangefinder,
-        battery_voltage_v: s.battery.voltage_v,
-        battery_current_a: s.battery.current_a,
-        battery_consumed_mah: s.battery.consumed_mah,
-    }
-}
-
-/// Plant + sensors + autopilot.
+/// The vehicle and what its autopilot said.
 pub struct Flight {
-    /// The plant.
-    pub plant: Plant,
-    /// Its sensors (noise on unless the config says otherwise).
-    pub sensors: SensorSuite,
-    /// The autopilot.
-    pub ap: Autopilot,
-    /// Drop every position fix (emulates losing it).
-    pub drop_fixes: bool,
-    actuators: [f64; 4],
+    vehicle: VehicleSim,
     texts: Vec<String>,
 }
 
@@ -59,37 +31,46 @@ impl Flight {
 
     /// Custom plant, sensors and parameters.
     pub fn with(plant: PlantConfig, sensors: SensorsConfig, params: Params) -> Flight {
-        let scene = Scene::default();
+        let world = World::from_parts(
+            Plant::new(&Scene::default(), &plant, 7).expect("plant"),
+            SensorSuite::new(&sensors, 7).expect("sensors"),
+        );
+        let autopilot = Autopilot::new(params).expect("autopilot");
         Flight {
-            plant: Plant::new(&scene, &plant, 7).expect("plant"),
-            sensors: SensorSuite::new(&sensors, 7).expect("sensors"),
-            ap: Autopilot::new(params).expect("autopilot"),
-            drop_fixes: false,
-            actuators: [0.0; 4],
+            vehicle: VehicleSim::from_parts(world, autopilot),
             texts: Vec::new(),
         }
     }
 
-    /// Plant time, s.
-    pub fn t(&self) -> f64 {
-        self.plant.time_s()
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        self.vehicle.plant()
     }
 
-    /// One 400 Hz loop.
+    /// The autopilot, commanded directly.
+    pub fn ap(&mut self) -> &mut Autopilot {
+        self.vehicle.autopilot_mut()
+    }
+
+    /// Withholds every position fix from the autopilot while `lost`.
+    pub fn set_position_lost(&mut self, lost: bool) {
+        self.vehicle.set_position_lost(lost);
+    }
+
+    /// Plant time, s.
+    pub fn t(&self) -> f64 {
+        self.vehicle.time_s()
+    }
+
+    /// One 400 Hz loop: the control tick and the physics steps up to the next one.
     pub fn tick(&mut self) {
-        for _ in 0..SUBSTEPS {
-            self.plant.step(self.actuators);
-        }
-        let sample = self.sensors.sample(&self.plant);
-        let mut input = to_input(&sample);
-        if self.drop_fixes {
-            input.position_fix = None;
-        }
-        self.actuators = self.ap.update(&input);
-        for m in self.ap.take_outgoing() {
-            if let Some(t) = autopilot_shim::mavlink::statustext_of(&m) {
-                self.texts.push(t);
-            }
+        for _ in 0..STEPS_PER_CONTROL {
+            let texts = &mut self.texts;
+            let step: Result<(), std::convert::Infallible> = self.vehicle.step(|ap, _| {
+                collect_texts(ap, texts);
+                Ok(())
+            });
+            let Ok(()) = step;
         }
     }
 
@@ -109,21 +90,22 @@ impl Flight {
         self.run(secs, |_| true);
     }
 
-    /// STATUSTEXTs so far.
-    pub fn texts(&self) -> &[String] {
+    /// STATUSTEXTs so far (also those of the last loop, not yet collected by a tick).
+    pub fn texts(&mut self) -> &[String] {
+        collect_texts(self.vehicle.autopilot_mut(), &mut self.texts);
         &self.texts
     }
 
     /// Settle 2 s, GUIDED, arm, take off to `alt` m above home; returns when reached + 2 s.
     pub fn guided_takeoff(&mut self, alt: f64) {
         self.run_for(2.0);
-        self.ap.set_mode(Mode::Guided).expect("GUIDED");
-        self.ap.arm(false).expect("arm");
-        self.ap.takeoff(alt).expect("takeoff");
-        let z0 = self.plant.truth().position_m.z;
+        self.ap().set_mode(Mode::Guided).expect("GUIDED");
+        self.ap().arm(false).expect("arm");
+        self.ap().takeoff(alt).expect("takeoff");
+        let z0 = self.plant().truth().position_m.z;
         let mut reached = None;
         self.run(40.0, |f| {
-            let z = f.plant.truth().position_m.z - z0;
+            let z = f.plant().truth().position_m.z - z0;
             if reached.is_none() && z > alt - 0.2 {
                 reached = Some(f.t());
             }
@@ -134,6 +116,15 @@ impl Flight {
 
     /// Neutral sticks.
     pub fn centre_sticks(&mut self) {
-        self.ap.set_pilot_input(PilotInput::CENTRED);
+        self.ap().set_pilot_input(PilotInput::CENTRED);
+    }
+}
+
+/// Moves the STATUSTEXTs among the autopilot's outgoing messages into `texts`.
+fn collect_texts(ap: &mut Autopilot, texts: &mut Vec<String>) {
+    for m in ap.take_outgoing() {
+        if let Some(t) = autopilot_shim::mavlink::statustext_of(&m) {
+            texts.push(t);
+        }
     }
 }

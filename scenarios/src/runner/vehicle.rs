@@ -45,7 +45,12 @@ impl World {
             .map_err(|e| RunError::Plant(e.to_string()))?;
         let sensors = SensorSuite::new(&file.sensors.flight_config(), seed)
             .map_err(|e| RunError::Sensors(e.to_string()))?;
-        Ok(World { plant, sensors })
+        Ok(World::from_parts(plant, sensors))
+    }
+
+    /// A world of a plant and sensors built by the caller (a test's own plant configuration).
+    pub fn from_parts(plant: Plant, sensors: SensorSuite) -> World {
+        World { plant, sensors }
     }
 
     /// The plant.
@@ -85,6 +90,8 @@ pub struct VehicleSim {
     world: World,
     autopilot: Autopilot,
     actuators: [f64; 4],
+    /// Every position fix withheld from the autopilot (see [`VehicleSim::set_position_lost`]).
+    position_lost: bool,
 }
 
 impl std::fmt::Debug for VehicleSim {
@@ -125,11 +132,24 @@ impl VehicleSim {
             .map_err(|e| RunError::Autopilot(e.to_string()))?;
         // The airframe has no compass: align the autopilot's heading with the start pose.
         autopilot.set_heading(file.vehicle.start_yaw_deg.to_radians());
-        Ok(VehicleSim {
+        Ok(VehicleSim::from_parts(world, autopilot))
+    }
+
+    /// A vehicle of parts built by the caller: the flight tests' own plant, sensor and
+    /// parameter configurations, flown by the same loop as every scenario.
+    pub fn from_parts(world: World, autopilot: Autopilot) -> VehicleSim {
+        VehicleSim {
             world,
             autopilot,
             actuators: [0.0; 4],
-        })
+            position_lost: false,
+        }
+    }
+
+    /// Withholds every position fix from the autopilot while `lost` (the receiver lost its
+    /// solution), as a fault to fly through; the plant and its sensors run on unchanged.
+    pub fn set_position_lost(&mut self, lost: bool) {
+        self.position_lost = lost;
     }
 
     /// The plant.
@@ -157,6 +177,12 @@ impl VehicleSim {
     /// The autopilot.
     pub fn autopilot(&self) -> &Autopilot {
         &self.autopilot
+    }
+
+    /// The autopilot, to command it directly between steps as a test or a benchmark does
+    /// (clients speak to it through [`VehicleSim::step`]).
+    pub fn autopilot_mut(&mut self) -> &mut Autopilot {
+        &mut self.autopilot
     }
 
     /// Simulated time, seconds.
@@ -193,7 +219,11 @@ impl VehicleSim {
         if self.is_control_tick() {
             clients(&mut self.autopilot, self.world.plant.time_s())?;
             let sample = self.world.sample_sensors();
-            self.actuators = self.autopilot.update(&to_autopilot_input(&sample));
+            let mut input = to_autopilot_input(&sample);
+            if self.position_lost {
+                input.position_fix = None;
+            }
+            self.actuators = self.autopilot.update(&input);
         }
         self.world.step(self.actuators);
         Ok(())
