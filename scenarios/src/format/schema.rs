@@ -88,6 +88,11 @@ pub struct Vehicle {
 }
 
 /// `[world]`: the scene geometry plus the wind.
+///
+/// The four geometry fields are [`Scene`]'s, listed again rather than embedded with
+/// `#[serde(flatten)]`: serde cannot flatten into a struct that denies unknown fields, and a
+/// flattened field's errors lose the line and column a scenario error names.
+/// [`World::scene`] is the one place that maps them.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct World {
