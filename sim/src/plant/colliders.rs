@@ -2,8 +2,12 @@
 //! (`user_data`) that tell contacts and ray hits apart.
 //!
 //! Static geometry:
-//! - ground: a large cuboid whose top face is the (possibly sloped) ground plane;
-//! - pits (level ground only): the ground cuboid stays whole, and a contact-modification hook
+//! - ground: a half-space whose boundary is the (possibly sloped) ground plane. It was a
+//!   2 km cuboid: tilted by a slope, its bounding box reached ~17 m up, every vehicle part
+//!   stayed paired with it in the narrow phase, and a rotor disc 18 cm above a 1° slope was
+//!   once reported touching it (procedural `garden`, seed 130); parry's half-space contacts
+//!   are exact against any convex shape;
+//! - pits (level ground only): the ground half-space stays whole, and a contact-modification hook
 //!   ([`PitHook`]) drops ground contacts inside a pit footprint; each pit adds its floor (a
 //!   cuboid whose top is at −depth) and four wall cuboids around the footprint, tagged
 //!   [`object_id::DROP_OFF`];
@@ -85,10 +89,6 @@ fn quat_from_rows(r: [[f64; 3]; 3]) -> DQuat {
     DQuat::from_mat3(&m).normalize()
 }
 
-/// Half thickness of the ground cuboid, m.
-const GROUND_HALF_THICKNESS_M: f64 = 5.0;
-/// Half extent of the ground cuboid in the plane, m.
-const GROUND_HALF_EXTENT_M: f64 = 1000.0;
 /// Thickness of a pit wall cuboid, m.
 const PIT_WALL_M: f64 = 0.5;
 
@@ -114,22 +114,17 @@ pub fn static_colliders(scene: &Scene) -> Result<Vec<Collider>, ShapeError> {
     let friction = scene.ground.friction as f32;
     let mut out = Vec::new();
     let gq = ground_rotation(scene);
-    let ground_center = gq * DVec3::new(0.0, 0.0, -GROUND_HALF_THICKNESS_M);
     out.push(
-        ColliderBuilder::cuboid(
-            GROUND_HALF_EXTENT_M as f32,
-            GROUND_HALF_EXTENT_M as f32,
-            GROUND_HALF_THICKNESS_M as f32,
-        )
-        .position(Pose::from_parts(v32(ground_center), q32(gq)))
-        .friction(friction)
-        .user_data(static_tag(object_id::GROUND))
-        .active_hooks(if scene.pits.is_empty() {
-            ActiveHooks::empty()
-        } else {
-            ActiveHooks::MODIFY_SOLVER_CONTACTS
-        })
-        .build(),
+        ColliderBuilder::new(SharedShape::halfspace(Vec3::Z))
+            .position(Pose::from_parts(Vec3::ZERO, q32(gq)))
+            .friction(friction)
+            .user_data(static_tag(object_id::GROUND))
+            .active_hooks(if scene.pits.is_empty() {
+                ActiveHooks::empty()
+            } else {
+                ActiveHooks::MODIFY_SOLVER_CONTACTS
+            })
+            .build(),
     );
     for pit in &scene.pits {
         out.extend(pit_colliders(pit, friction));
