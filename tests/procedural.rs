@@ -56,6 +56,26 @@ fn world_toml_reloads_and_flies_the_same_trajectory() {
     assert!(b.get("world").is_none(), "a resolved world draws nothing");
 }
 
+/// `garden` seed 130 once crashed 0.12 s after a clean touchdown on its 1° slope: a rotor
+/// disc 18 cm above the ground was reported touching it, while the ground was a 2 km tilted
+/// cuboid (it is a half-space now). The same world must land, correctly by the oracle.
+#[test]
+fn a_clean_touchdown_on_a_slope_is_no_crash() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = landsim(&[
+        "run",
+        library().join("garden.toml").to_str().unwrap(),
+        "--seed",
+        "130",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    let result = json(&dir.path().join("result.json"));
+    assert!(result["crash"].is_null(), "{}", result["crash"]);
+    assert_eq!(result["oracle"]["verdict"], "landed_correctly", "{out:?}");
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+}
+
 /// The lowest success rate (landed or refused correctly) each generator must reach over the
 /// slice. Measured over 20 seeds each: 100 % for every generator, 95 % Wilson lower bound
 /// 83.9 % (docs/PROCEDURAL.md). The floors sit under the measured rate by a few runs in 50
