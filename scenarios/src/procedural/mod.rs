@@ -239,7 +239,7 @@ impl OracleSetup {
         let r = self.decision_radius_m;
         let disc_exists = self.oracle.exists(r);
         let largest = self.oracle.largest();
-        let discs = self.oracle.discs_beside(largest, r);
+        let discs = self.oracle.discs(largest, r);
         let largest_radius_m = largest.map(|d| d.radius_m).filter(|r| r.is_finite());
         let area = self.oracle.area();
         let touchdown_clearance_m = seen

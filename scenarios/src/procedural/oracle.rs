@@ -300,12 +300,8 @@ impl Oracle {
 
     /// Up to [`DISCS_LISTED`] clear discs of at least radius `r`: the largest one first, then
     /// the candidates for `r` with the most clearance, each at least `2 r` from those listed.
-    pub fn discs(&self, r: f64) -> Vec<DiscAt> {
-        self.discs_beside(self.largest(), r)
-    }
-
-    /// [`Oracle::discs`] given the world's [`Oracle::largest`] disc, already found.
-    pub fn discs_beside(&self, largest: Option<DiscAt>, r: f64) -> Vec<DiscAt> {
+    /// `largest` is the world's [`Oracle::largest`] disc, which the caller has already found.
+    pub fn discs(&self, largest: Option<DiscAt>, r: f64) -> Vec<DiscAt> {
         let Some(first) = largest.filter(|d| d.radius_m >= r - TOLERANCE_M) else {
             return Vec::new();
         };

@@ -5,8 +5,8 @@
 //! - ground: a half-space whose boundary is the (possibly sloped) ground plane. It was a
 //!   2 km cuboid: tilted by a slope, its bounding box reached ~17 m up, every vehicle part
 //!   stayed paired with it in the narrow phase, and a rotor disc 18 cm above a 1° slope was
-//!   once reported touching it (procedural `garden`, seed 130); parry's half-space contacts
-//!   are exact against any convex shape;
+//!   once reported touching it (procedural `garden`, seed 130); parry computes contacts
+//!   with a half-space by its own routine, and that world lands;
 //! - pits (level ground only): the ground half-space stays whole, and a contact-modification hook
 //!   ([`PitHook`]) drops ground contacts inside a pit footprint; each pit adds its floor (a
 //!   cuboid whose top is at −depth) and four wall cuboids around the footprint, tagged
